@@ -1,0 +1,1 @@
+"""The ``abocd`` command line: synthesis, verification, training and comparison."""

@@ -1,0 +1,54 @@
+"""``abocd``: the command line that glues the synthesizer, the environments and the baselines."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+# Subcommand modules under abocd.commands, in the order ``abocd --help`` lists them.
+COMMANDS = (
+    "envs",
+    "abstract",
+    "synthesize",
+    "verify",
+    "ltlsynt",
+    "train_ppo",
+    "evaluate",
+    "compare",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="abocd",
+        description="Certified output-feedback control versus learned control.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"abocd.commands.{name}")
+        except ModuleNotFoundError as err:
+            if err.name != f"abocd.commands.{name}":
+                raise
+            continue
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""One module per ``abocd`` subcommand; each defines ``register(subparsers)``."""

@@ -1,0 +1,2 @@
+"""Learned baselines (PPO variants) and the evaluation harness shared with the certified
+controller."""
