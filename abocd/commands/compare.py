@@ -1,0 +1,109 @@
+"""``abocd compare``: the certified controller against PPO baselines on one environment."""
+
+from __future__ import annotations
+
+import argparse
+
+from baselines.compare import BUDGETS
+from baselines.harness import DEFAULT_K_CYCLES
+from baselines.ppo import POLICIES, TRUST_WARNING
+
+
+def _csv_ints(text: str) -> list[int]:
+    try:
+        return [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated integers, got {text!r}"
+        ) from None
+
+
+def _csv_policies(text: str) -> list[str]:
+    out = [s.strip() for s in text.split(",") if s.strip()]
+    for p in out:
+        if p not in POLICIES:
+            raise argparse.ArgumentTypeError(f"unknown policy {p!r}; known: {', '.join(POLICIES)}")
+    return out
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    budgets = "; ".join(
+        f"{b.name}: {b.timesteps:,} steps x {len(b.seeds)} seeds, {b.episodes} episodes"
+        + (f" ({b.description})" if b.description else "")
+        for b in BUDGETS.values()
+    )
+    p = subparsers.add_parser(
+        "compare",
+        help="certified controller vs. PPO variants vs. random: table, compare.json, plots",
+        description=(
+            "Synthesize (or load) the certified controller, train (or reuse) the PPO variants "
+            "for every seed, evaluate all on the same seeded episodes, print the table and write "
+            "compare.json, learning_curves.png, training_violations.png and trajectories.png to "
+            "--out. Everything is cached in --out by configuration hash. If synthesis fails or "
+            "times out the certified row says 'not available' with the reason. Budgets: "
+            + budgets + ". Cached PPO models in --out are unpickled (" + TRUST_WARNING
+            + "): use an --out directory that only this command wrote, or --no-cache."
+        ),
+    )
+    p.add_argument("env_id", metavar="ENV_ID")
+    p.add_argument("--budget", choices=tuple(BUDGETS), default="demo")
+    p.add_argument("--out", default="runs/compare", metavar="DIR")
+    p.add_argument("--timesteps", type=int, metavar="N", help="override: PPO steps per seed")
+    p.add_argument("--seeds", type=_csv_ints, metavar="S,S", help="override: training seeds")
+    p.add_argument("--episodes", type=int, metavar="N", help="override: evaluation episodes")
+    p.add_argument("--policies", type=_csv_policies, metavar="P,P",
+                   help=f"override: PPO variants ({', '.join(POLICIES)})")
+    p.add_argument("--privileged", action="store_true",
+                   help="also train the PRIVILEGED variant that sees the automaton state")
+    p.add_argument("--synthesis-timeout", type=float, metavar="S",
+                   help="override: wall-clock limit of synthesis in seconds")
+    p.add_argument("--controller", metavar="FILE",
+                   help="use this certified controller file (.json) instead of synthesizing")
+    p.add_argument("--no-certified", action="store_true", help="leave the certified row out")
+    p.add_argument("--eval-seed", type=int, default=10_000, metavar="S")
+    p.add_argument("--k-cycles", type=int, default=DEFAULT_K_CYCLES, metavar="K",
+                   help="accepting visits an episode needs to be satisfied (default %(default)s)")
+    p.add_argument("--env-kwargs", metavar="JSON", help="keyword arguments for gym.make")
+    p.add_argument("--no-cache", action="store_true", help="recompute everything")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="processes for training and evaluation (default: one per core, <= 4)")
+    p.set_defaults(func=handler)
+
+
+def handler(args: argparse.Namespace) -> int:
+    from abocd.commands.train_ppo import parse_env_kwargs
+    from baselines.compare import get_budget, run_compare
+
+    try:
+        policies = args.policies
+        if args.privileged:
+            base = policies or list(BUDGETS[args.budget].policies)
+            policies = base + (["privileged"] if "privileged" not in base else [])
+        budget = get_budget(
+            args.budget,
+            timesteps=args.timesteps,
+            seeds=args.seeds,
+            episodes=args.episodes,
+            policies=policies,
+            synthesis_timeout_s=args.synthesis_timeout,
+        )
+        run_compare(
+            args.env_id,
+            args.out,
+            budget,
+            eval_seed=args.eval_seed,
+            k_cycles=args.k_cycles,
+            env_kwargs=parse_env_kwargs(args.env_kwargs),
+            certified=not args.no_certified,
+            controller_path=args.controller,
+            use_cache=not args.no_cache,
+            progress=not args.no_progress,
+            plots=not args.no_plots,
+            workers=args.workers,
+        )
+    except ValueError as err:
+        print(f"abocd compare: {err}")
+        return 2
+    return 0

@@ -1,0 +1,105 @@
+"""``abocd evaluate``: one policy through the shared evaluation harness."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from baselines.harness import DEFAULT_K_CYCLES
+from baselines.ppo import POLICIES, TRUST_WARNING
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "evaluate",
+        help="evaluate a certified controller, a PPO model or a random policy",
+        description=(
+            "Run a policy for N seeded episodes (episode i starts from reset(seed=S+i), so every "
+            "policy evaluated with the same seed meets the same start states and disturbances) "
+            "and report satisfaction, violations, accepting visits, return and steps per cycle. "
+            "--controller is a certified controller file (.json, plain data, safe to load), a "
+            "stable-baselines3 model (.zip, or a directory written by 'abocd train-ppo') or the "
+            "word 'random'. " + TRUST_WARNING + " A .zip is therefore only loaded with "
+            "--trust-model, and only from the path given here."
+        ),
+    )
+    p.add_argument("env_id", metavar="ENV_ID")
+    p.add_argument("--controller", required=True, metavar="FILE|MODEL",
+                   help="controller .json, SB3 model .zip / run directory, or 'random'")
+    p.add_argument("--trust-model", action="store_true",
+                   help="allow unpickling the SB3 model given by --controller (runs its code)")
+    p.add_argument("--policy", choices=POLICIES,
+                   help="the PPO variant of a .zip without config.json beside it")
+    p.add_argument("--episodes", type=int, default=50, metavar="N")
+    p.add_argument("--seed", type=int, default=10_000, metavar="S")
+    p.add_argument("--k-cycles", type=int, default=DEFAULT_K_CYCLES, metavar="K",
+                   help="accepting visits an episode needs to be satisfied (default %(default)s)")
+    p.add_argument("--json", metavar="OUT", help="write the metrics (and episode records) here")
+    p.add_argument("--env-kwargs", metavar="JSON", help="keyword arguments for gym.make")
+    p.set_defaults(func=handler)
+
+
+def load_policy(args: argparse.Namespace, env_kwargs: dict[str, Any] | None) -> Any:
+    """The policy named by ``--controller``."""
+    spec = args.controller
+    if spec == "random":
+        import gymnasium as gym
+
+        import abocd_gym  # noqa: F401
+        from baselines.harness import RandomPolicy
+
+        env = gym.make(args.env_id, **(env_kwargs or {}))
+        space = env.action_space
+        env.close()
+        return RandomPolicy(space, seed=args.seed)
+    path = Path(spec)
+    if not path.exists():
+        raise ValueError(f"--controller {spec}: no such file or directory")
+    if path.suffix == ".json":
+        from baselines.compare import load_certified
+
+        return load_certified(path, args.env_id, env_kwargs)
+    if path.suffix == ".zip" or (path.is_dir() and (path / "model.zip").exists()):
+        from baselines.ppo import load_learned
+
+        if not args.trust_model:
+            raise ValueError(
+                f"--controller {spec} is a stable-baselines3 model: {TRUST_WARNING} "
+                "Pass --trust-model to load it."
+            )
+        return load_learned(path, trust=True, policy=args.policy)
+    raise ValueError(f"--controller {spec}: expected a .json controller file, a .zip model, "
+                     "a train-ppo directory or 'random'")
+
+
+def handler(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    from abocd.commands.train_ppo import parse_env_kwargs
+    from baselines.harness import evaluate
+
+    try:
+        env_kwargs = parse_env_kwargs(args.env_kwargs)
+        policy = load_policy(args, env_kwargs)
+        m = evaluate(policy, args.env_id, episodes=args.episodes, seed=args.seed,
+                     k_cycles=args.k_cycles, env_kwargs=env_kwargs)
+    except ValueError as err:
+        print(f"abocd evaluate: {err}")
+        return 2
+    table = Table(title=f"{args.controller} on {args.env_id}: {m.episodes} episodes, seed {m.seed}")
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for k, v in m.summary().items():
+        table.add_row(k, f"{v:.4g}" if isinstance(v, float) else str(v))
+    Console().print(table)
+    if args.json:
+        out = Path(args.json)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        doc = {"env_id": args.env_id, "controller": args.controller,
+               **m.to_dict(with_records=True)}  # fmt: skip
+        out.write_text(json.dumps(doc, indent=2) + "\n")
+        print(f"wrote {out}")
+    return 0

@@ -1,0 +1,77 @@
+"""``abocd train-ppo``: train one PPO baseline on an environment of the suite."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from baselines.harness import DEFAULT_K_CYCLES
+from baselines.ppo import POLICIES
+
+
+def parse_env_kwargs(text: str | None) -> dict[str, Any] | None:
+    """``--env-kwargs`` as a dict (a JSON object), ``ValueError`` naming the problem."""
+    if not text:
+        return None
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise ValueError(f"--env-kwargs is not JSON: {err.msg}") from None
+    if not isinstance(value, dict):
+        raise ValueError("--env-kwargs must be a JSON object, e.g. '{\"layout\": \"tiles4x4\"}'")
+    return value
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "train-ppo",
+        help="train a PPO baseline (mlp, framestack, lstm, privileged)",
+        description=(
+            "Train a PPO baseline on the colour-only observation with the certified "
+            "controller's input set. Writes model.zip, config.json, training_log.csv (every "
+            "training episode with its violations), training_summary.json and checkpoints/ to "
+            "--out. 'privileged' also sees the task automaton's state (not a fair competitor). "
+            "A finished run with the same configuration in --out is reused."
+        ),
+    )
+    p.add_argument("env_id", metavar="ENV_ID", help="e.g. ABoCD-Tiles-v0")
+    p.add_argument("--policy", choices=POLICIES, default="mlp")
+    p.add_argument("--timesteps", type=int, default=50_000, metavar="N")
+    p.add_argument("--seed", type=int, default=0, metavar="S")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--k-cycles", type=int, default=DEFAULT_K_CYCLES, metavar="K",
+                   help="cycles a training episode needs to count as satisfied (logging only)")
+    p.add_argument("--env-kwargs", metavar="JSON", help="keyword arguments for gym.make")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-cache", action="store_true", help="train even if --out has this run")
+    p.set_defaults(func=handler)
+
+
+def handler(args: argparse.Namespace) -> int:
+    from baselines.ppo import train_ppo
+
+    try:
+        result = train_ppo(
+            args.env_id,
+            args.policy,
+            args.timesteps,
+            args.seed,
+            args.out,
+            env_kwargs=parse_env_kwargs(args.env_kwargs),
+            progress=not args.no_progress,
+            k_cycles=args.k_cycles,
+            use_cache=not args.no_cache,
+        )
+    except ValueError as err:
+        print(f"abocd train-ppo: {err}")
+        return 2
+    s = result.summary
+    note = " (cached: nothing trained)" if result.cached else ""
+    print(
+        f"{args.policy} on {args.env_id}, seed {args.seed}: {s['timesteps']} steps in "
+        f"{s['wall_time_s']:.1f} s{note}; {s['episodes']} training episodes, "
+        f"{s['violating_episodes']} with a violation ({s['violation_steps']} violating steps)"
+    )
+    print(f"model: {result.model_path}")
+    return 0

@@ -1,0 +1,121 @@
+"""``abocd verify FILE``: re-check a saved controller with the independent certificate.
+
+The environment's abstraction is rebuilt from the information in the file (environment id,
+layout, eta; ``--env`` / ``--layout`` override), its digest must match the file's, and
+:func:`synthesis.certificate.certify` must accept the controller. Exit 0 only when the
+certificate holds; 1 when it does not (or the file is for another abstraction or formula);
+2 when the file cannot be read (missing, corrupt, edited, other format) or on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from abocd.commands.synthesize import (
+    EXIT_FAIL,
+    EXIT_OK,
+    EXIT_USAGE,
+    InputError,
+    abstract,
+    console,
+    layout_hash,
+    make_problem,
+    parse_env_kwargs,
+)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "verify",
+        help="check a saved controller with the independent certificate",
+        description=(
+            "Rebuild the abstraction the controller file names, check its digest, and check "
+            "with Spot's product and emptiness check that no closed-loop run violates the "
+            "formula and no reachable state is blocked. Exit 0 only when the certificate holds."
+        ),
+    )
+    p.add_argument("file", metavar="FILE", help="controller file written by abocd synthesize")
+    p.add_argument("--env", metavar="ENV_ID", help="environment id (default: the file's)")
+    p.add_argument("--layout", metavar="F", help="layout (default: the file's)")
+    p.add_argument(
+        "--env-kwargs",
+        type=parse_env_kwargs,
+        default=None,
+        metavar="JSON",
+        help="keyword arguments for gymnasium.make (default: the file's)",
+    )
+    p.add_argument(
+        "--no-checksum",
+        action="store_true",
+        help="do not reject a file whose checksum does not match (check the edited model)",
+    )
+    p.add_argument("--json", action="store_true", help="print the verdict as JSON on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.set_defaults(func=main)
+
+
+def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
+    from synthesis.certificate import certify
+    from synthesis.controller_file import load_controller
+
+    con = console(args.quiet)
+    cf = load_controller(args.file, verify_checksum=not args.no_checksum)
+    env_id = args.env or cf.problem.get("env_id")
+    if not env_id:
+        raise InputError(f"{args.file} names no environment; pass --env")
+    layout = args.layout if args.layout is not None else cf.problem.get("layout")
+    verdict: dict[str, Any] = {"file": args.file, "env_id": env_id, "layout": layout, "ok": False}
+    stored_hash = cf.problem.get("layout_sha256")
+    current_hash = layout_hash(layout)
+    if stored_hash and current_hash and stored_hash != current_hash:
+        con.print(
+            f"[yellow]note[/]: layout {layout} changed since synthesis "
+            f"(sha256 {stored_hash[:12]} -> {current_hash[:12]})"
+        )
+    env_kwargs = args.env_kwargs if args.env_kwargs is not None else cf.problem.get("env_kwargs")
+    env, problem = make_problem(env_id, layout, cf.problem.get("eta"), env_kwargs)
+    env.close()
+    if cf.formula != problem.formula:
+        verdict["reason"] = (
+            f"the file's formula {cf.formula!r} is not the task's formula {problem.formula!r}"
+        )
+        return EXIT_FAIL, verdict
+    con.print(f"[bold]abstraction[/] of {problem.name} (eta={tuple(problem.eta)}) ...")
+    system = abstract(problem, not args.quiet, cf.problem.get("abstraction_options"))
+    digest = system.digest()
+    verdict["system_digest"] = digest
+    if digest != cf.system_digest:
+        verdict["reason"] = (
+            f"abstraction digest mismatch: the file was synthesized for {cf.system_digest}, "
+            f"the rebuilt abstraction is {digest}"
+        )
+        return EXIT_FAIL, verdict
+    con.print("[bold]certificate[/] (closed loop x Spot emptiness) ...")
+    cert = certify(system, cf.mealy, cf.formula)
+    summary = cert.summary()
+    summary["blocked"] = summary["blocked"][:10]
+    verdict.update(summary)
+    return (EXIT_OK if cert.ok else EXIT_FAIL), verdict
+
+
+def main(args: argparse.Namespace) -> int:
+    from synthesis.controller_file import ControllerFileError
+
+    try:
+        code, verdict = run(args)
+    except (ControllerFileError, InputError) as exc:
+        print(f"abocd verify: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except ValueError as exc:
+        print(f"abocd verify: error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    if args.json:
+        print(json.dumps(verdict, indent=1, default=str))
+    elif code == EXIT_OK:
+        print(f"CERTIFIED: {args.file}: {verdict['reason']}")
+    else:
+        print(f"NOT CERTIFIED: {args.file}: {verdict['reason']}")
+    return code

@@ -1,0 +1,472 @@
+"""The tile-floor robot of the paper's Fig. 1 (colour sensor) and Fig. 2 (noisy position)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from abocd_gym.dynamics import Dynamics, make_dynamics, simulate
+from abocd_gym.layout import Layout, load
+from abocd_gym.rendering import Renderer, ansi_map
+from abocd_gym.sensors import TileLookup, measure_position
+from abocd_gym.task import DEFAULT_SPEC, TaskMonitor
+from synthesis.problem import Box, ControlProblem, NoisyPositionSensor, TileSensor
+
+Array = np.ndarray
+
+#: Built-in defaults per robot model (a layout's [robot] table and keyword arguments override).
+ROBOT_DEFAULTS: dict[str, dict[str, Any]] = {
+    "unicycle": {
+        "speed": 0.25,
+        "turn_rate": math.pi / 4,
+        "tau": 1.0,
+        "disturbance": [0.01, 0.01, 0.02],
+        "eta": [0.25, 0.25, math.pi / 4],
+        "substeps": 10,
+        "episode_length": 300,
+    },
+    "point": {
+        "speed": 0.75,
+        "tau": 1.0,
+        "disturbance": [0.01, 0.01],
+        "eta": [0.5, 0.5],
+        "substeps": 10,
+        "episode_length": 100,
+    },
+}
+SENSOR_DEFAULTS: dict[str, Any] = {"epsilon": 0.1, "measurement_eta": [0.5, 0.5]}
+SENSORS = ("tiles", "noisy_position")
+DISTURBANCE_MODES = ("uniform", "extreme")
+
+
+def robot_inputs(model: str, speed: float, turn_rate: float) -> tuple[tuple[str, ...], Array]:
+    """The finite input set of ``model``: names and the (n_inputs, 2) array of constant inputs."""
+    if model == "unicycle":
+        names = ("forward", "forward_left", "forward_right", "turn_left", "turn_right")
+        u = [
+            (speed, 0.0),
+            (speed, turn_rate),
+            (speed, -turn_rate),
+            (0.0, turn_rate),
+            (0.0, -turn_rate),
+        ]
+    elif model == "point":
+        names = ("north_east", "north_west", "south_west", "south_east")
+        u = [(speed, speed), (-speed, speed), (-speed, -speed), (speed, -speed)]
+    else:
+        raise ValueError(f"unknown robot model {model!r}; known: point, unicycle")
+    return names, np.asarray(u, dtype=float)
+
+
+class TilesEnv(gym.Env):
+    """
+    ## Description
+
+    A robot drives over a floor of square tiles (the running example of Schmuck & Zareian,
+    "Abstraction-Based Output-Feedback Control with State-Based Specifications", Fig. 1). Most
+    tiles are coloured; the robot's only sensor reads the colour of the tile under it. The task
+    is an LTL formula over *regions* -- obstacles, a pick-up and a drop-off box -- that cut
+    across tile boundaries, so the task's propositions are not observable: the robot has to
+    remember where it has been. With ``sensor="noisy_position"`` (Fig. 2) the robot instead
+    measures its position with an error of at most ``epsilon`` per coordinate.
+
+    The default robot is a unicycle, ``x_dot = v cos(th) + w1``, ``y_dot = v sin(th) + w2``,
+    ``th_dot = omega + w3`` with ``|w_i| <= disturbance[i]``; a point robot
+    ``x_dot = u + w`` is the small variant. Each step holds one input of a finite set for the
+    sampling time ``tau`` and integrates with fixed-step RK4. The disturbance is drawn uniformly
+    in its bound at every step (``disturbance_mode="extreme"``: each component at +-bound) and
+    held for the step.
+
+    The default task is ``G !obstacle & G F pickup & G F dropoff``: never touch an obstacle or
+    leave the arena, and visit pick-up and drop-off again and again.
+
+    ## Action Space
+
+    ``Discrete(n_inputs)``, the synthesizer's input set in the same order. Unicycle (speed ``v``,
+    turn rate ``omega``, ``omega * tau = pi/4`` by default):
+
+    | action | name | input (v, omega) |
+    |---|---|---|
+    | 0 | forward | (v, 0) |
+    | 1 | forward_left | (v, +omega) |
+    | 2 | forward_right | (v, -omega) |
+    | 3 | turn_left | (0, +omega) |
+    | 4 | turn_right | (0, -omega) |
+
+    Point robot (speed ``s`` per axis, 0.75 m/s = 1.5 abstraction cells per step by default):
+    0 north_east ``(s, s)``, 1 north_west ``(-s, s)``, 2 south_west ``(-s, -s)``, 3 south_east
+    ``(s, -s)``. Diagonal moves of 1.5 cells keep the grid abstraction from "staying put" or
+    slipping sideways (see ``docs/environments.md``). Actions outside the range raise
+    ``ValueError``.
+
+    ## Observation Space
+
+    ``sensor="tiles"``: ``Discrete(n_colours)``, the index into ``layout.colours`` of the tile
+    under the robot (0 = plain floor, also outside the arena). Tiles are half-open
+    ``[lo, hi)``: on an edge shared by two tiles the robot reads the tile above / to the right,
+    the cell its position rounds to in the abstraction grid (so the synthesizer's
+    ``observation_boundary="interior"`` map is exact); on the outer top / right edge of the
+    floor it reads the tile there. ``sensor="noisy_position"``: ``Box(2,)`` (float32), the
+    position plus noise uniform in ``[-epsilon, epsilon]`` per coordinate, clipped to the arena
+    grown by ``epsilon``. Extra observation modes are wrappers (:mod:`abocd_gym.wrappers`).
+
+    ## Rewards
+
+    A reward machine on the task's deterministic Buchi monitor, run on the true state:
+    ``accept_reward`` (1.0) on each accepting monitor transition, ``violation_penalty`` (-1.0)
+    when the monitor enters a violating state, and optionally potential-based shaping
+    ``shaping * (gamma * phi(q') - phi(q))`` with ``phi(q) = -distance to acceptance``.
+
+    ## Starting State
+
+    Uniform in the layout's start region (position box and, for the unicycle, a heading interval
+    within one heading cell of the default abstraction).
+
+    ## Episode End
+
+    Termination: a violation (obstacle touched or arena left), when ``terminate_on_violation``
+    (default). Otherwise the monitor restarts from the current valuation, the robot is held at
+    the arena wall, and later violations are counted again. Truncation: after
+    ``episode_length`` steps.
+
+    ## Information
+
+    Every ``reset`` and ``step`` returns the same keys: ``automaton_state`` (int),
+    ``true_props`` (tuple of true propositions), ``violation`` (this step violated the task),
+    ``cost`` (1.0 on a violation, the safety-gymnasium convention), ``accepting`` (this step took
+    an accepting transition), ``accepting_visits`` (so far), ``violations`` (so far),
+    ``tile_colour`` (name of the colour under the robot), ``state`` (the true continuous state,
+    for analysis only) and ``is_success`` (no violation and at least ``success_visits``
+    accepting visits; read at episode end by stable-baselines3).
+
+    ## Arguments
+
+    ```python
+    gym.make("ABoCD-Tiles-v0", layout="tiles4x4", robot=None, sensor="tiles", spec=None,
+             disturbance=None, disturbance_mode="uniform", epsilon=None, measurement_eta=None,
+             tau=None, speed=None, turn_rate=None, eta=None, episode_length=None,
+             terminate_on_violation=True, accept_reward=1.0, violation_penalty=-1.0,
+             shaping=0.0, shaping_gamma=0.99, success_visits=2, render_mode=None)
+    ```
+
+    ``layout``: a TOML file path, a built-in layout name or a :class:`Layout`. ``None`` for any
+    robot, sensor or task parameter means: the layout's value, else the model's default. ``eta``
+    is the default abstraction resolution per state dimension (exposed in ``control_problem``,
+    not used by the simulation); ``measurement_eta`` the measurement grid of the noisy position
+    sensor for the abstraction (its bounds are chosen so that its cells cover every possible
+    measurement).
+
+    The control problem the environment poses is ``env.unwrapped.control_problem``
+    (:class:`synthesis.problem.ControlProblem`), so the synthesizer gets the same problem.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array", "ansi"], "render_fps": 8}
+
+    def __init__(
+        self,
+        layout: str | Layout | None = "tiles4x4",
+        robot: str | None = None,
+        sensor: str = "tiles",
+        spec: str | None = None,
+        disturbance: float | Sequence[float] | None = None,
+        disturbance_mode: str = "uniform",
+        epsilon: float | None = None,
+        measurement_eta: float | Sequence[float] | None = None,
+        tau: float | None = None,
+        speed: float | None = None,
+        turn_rate: float | None = None,
+        eta: Sequence[float] | None = None,
+        episode_length: int | None = None,
+        terminate_on_violation: bool = True,
+        accept_reward: float = 1.0,
+        violation_penalty: float = -1.0,
+        shaping: float = 0.0,
+        shaping_gamma: float = 0.99,
+        success_visits: int = 2,
+        substeps: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        self.layout: Layout = load(layout if layout is not None else "tiles4x4")
+        lay_robot = self.layout.defaults("robot")
+        lay_sensor = self.layout.defaults("sensor")
+        lay_task = self.layout.defaults("task")
+        model = robot or lay_robot.get("model", "unicycle")
+        if model not in ROBOT_DEFAULTS:
+            raise ValueError(f"unknown robot {model!r}; known: {', '.join(ROBOT_DEFAULTS)}")
+        base = dict(ROBOT_DEFAULTS[model])
+        if lay_robot.get("model", model) == model:  # the layout's robot table is for this model
+            base.update({k: v for k, v in lay_robot.items() if k != "model"})
+
+        def pick(name: str, value: Any) -> Any:
+            return base[name] if value is None else value
+
+        self.model = model
+        self.dynamics: Dynamics = make_dynamics(model)
+        n = self.dynamics.state_dim
+        self.tau = float(pick("tau", tau))
+        self.speed = float(pick("speed", speed))
+        self.turn_rate = float(pick("turn_rate", turn_rate)) if model == "unicycle" else 0.0
+        self.substeps = int(pick("substeps", substeps))
+        self.episode_length = int(pick("episode_length", episode_length))
+        self.disturbance = _per_dim(pick("disturbance", disturbance), n, "disturbance")
+        self.eta = _per_dim(pick("eta", eta), n, "eta")
+        if not self.tau > 0:
+            raise ValueError(f"tau must be positive, got {self.tau}")
+        if self.substeps < 1:
+            raise ValueError(f"substeps must be >= 1, got {self.substeps}")
+        if self.episode_length < 1:
+            raise ValueError(f"episode_length must be >= 1, got {self.episode_length}")
+        if np.any(self.disturbance < 0):
+            raise ValueError(f"disturbance bounds must be >= 0, got {self.disturbance.tolist()}")
+        if disturbance_mode not in DISTURBANCE_MODES:
+            raise ValueError(
+                f"unknown disturbance_mode {disturbance_mode!r}; known: {DISTURBANCE_MODES}"
+            )
+        self.disturbance_mode = disturbance_mode
+        if sensor not in SENSORS:
+            raise ValueError(f"unknown sensor {sensor!r}; known: {', '.join(SENSORS)}")
+        self.sensor_kind = sensor
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"unknown render_mode {render_mode!r}; known: {self.metadata['render_modes']}"
+            )
+        self.render_mode = render_mode
+        self.terminate_on_violation = bool(terminate_on_violation)
+        self.success_visits = int(success_visits)
+
+        self.input_names, self.inputs = robot_inputs(model, self.speed, self.turn_rate)
+        self.action_space = spaces.Discrete(len(self.inputs))
+
+        arena = self.layout.arena
+        self.formula = spec if spec is not None else lay_task.get("spec", DEFAULT_SPEC)
+        self.task = TaskMonitor(
+            self.formula,
+            self.layout.predicates(),
+            arena,
+            accept_reward=accept_reward,
+            violation_penalty=violation_penalty,
+            shaping=shaping,
+            gamma=shaping_gamma,
+        )
+
+        self._colour_sensor = TileSensor(self.layout.colours, self.layout.sensor_tiles)
+        self._lookup = TileLookup(self._colour_sensor)
+        self._colour = 0
+        if sensor == "tiles":
+            self.sensor: TileSensor | NoisyPositionSensor = self._colour_sensor
+            self.observation_space = spaces.Discrete(len(self.layout.colours))
+        else:
+            eps = float(lay_sensor.get("epsilon", SENSOR_DEFAULTS["epsilon"]))
+            eps = eps if epsilon is None else float(epsilon)
+            if eps < 0:
+                raise ValueError(f"epsilon must be >= 0, got {eps}")
+            m_eta = measurement_eta
+            if m_eta is None:
+                m_eta = lay_sensor.get("measurement_eta", SENSOR_DEFAULTS["measurement_eta"])
+            m_eta = _per_dim(m_eta, 2, "measurement_eta")
+            m_lo = np.asarray(arena.lo) - eps
+            m_hi = np.asarray(arena.hi) + eps
+            # grid bounds whose cells (centred at multiples of eta) cover every measurement
+            g_lo = m_eta * np.floor((m_lo + m_eta / 2) / m_eta + 1e-9)
+            g_hi = m_eta * np.ceil((m_hi - m_eta / 2) / m_eta - 1e-9)
+            self.sensor = NoisyPositionSensor(
+                eps,
+                tuple(float(v) for v in g_lo),
+                tuple(float(v) for v in g_hi),
+                tuple(float(v) for v in m_eta),
+            )
+            self.observation_space = spaces.Box(
+                low=m_lo.astype(np.float32), high=m_hi.astype(np.float32), dtype=np.float32
+            )
+
+        lo = list(self.layout.start.lo)
+        hi = list(self.layout.start.hi)
+        if model == "unicycle":
+            head = self.layout.start_heading or (-math.pi, math.pi)
+            lo.append(head[0])
+            hi.append(head[1])
+        self.start_box = Box(tuple(lo), tuple(hi))
+        self.state_lb = tuple(float(v) for v in arena.lo) + ((-math.pi,) if n == 3 else ())
+        self.state_ub = tuple(float(v) for v in arena.hi) + ((math.pi,) if n == 3 else ())
+        self.control_problem = self._make_problem()
+
+        self.state = np.array(self.start_box.lo, dtype=float)
+        self.automaton_state = self.task.monitor.initial
+        self.steps = 0
+        self.accepting_visits = 0
+        self.violations = 0
+        self.trail: list[Array] = []
+        self._renderer: Renderer | None = None
+
+    # --- the control problem -------------------------------------------------------------------
+
+    def _make_problem(self) -> ControlProblem:
+        name = f"{self.layout.name}-{self.model}-{self.sensor_kind}"
+        return ControlProblem(
+            name=name,
+            state_lb=self.state_lb,
+            state_ub=self.state_ub,
+            eta=tuple(float(v) for v in self.eta),
+            inputs=tuple(tuple(float(c) for c in u) for u in self.inputs),
+            input_names=self.input_names,
+            rhs=self.dynamics.rhs,
+            lipschitz=self.dynamics.lipschitz,
+            tau=self.tau,
+            disturbance=tuple(float(v) for v in self.disturbance),
+            sensor=self.sensor,
+            predicates=self.layout.predicates(),
+            start=self.start_box,
+            formula=self.formula,
+            periodic=self.dynamics.periodic,
+            outside="obstacle",
+            position_dims=(0, 1),
+            extra={
+                "layout": self.layout.name,
+                "robot": self.model,
+                "sensor": self.sensor_kind,
+                "episode_length": self.episode_length,
+                "substeps": self.substeps,
+                # the sensor reads half-open tiles, so the "interior" observation map is exact
+                "observation_boundary": "interior",
+            },
+        )
+
+    # --- gymnasium API -------------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        lo = np.asarray(self.start_box.lo)
+        hi = np.asarray(self.start_box.hi)
+        self.state = self.np_random.uniform(lo, hi)
+        if options and "state" in options:
+            s = np.asarray(options["state"], dtype=float)
+            if s.shape != self.state.shape:
+                raise ValueError(f"options['state'] must have shape {self.state.shape}")
+            self.state = s.copy()
+        self.steps = 0
+        self.accepting_visits = 0
+        self.violations = 0
+        t = self.task.start(self.state)
+        self.automaton_state = t.state
+        self.accepting_visits += int(t.accepting)
+        self.violations += int(t.violation)
+        self.trail = [self.state[:2].copy()]
+        obs = self._observe()
+        info = self._info(t.violation, t.accepting)
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def step(self, action: Any):
+        a = self._check_action(action)
+        w = self._draw_disturbance()
+        self.state = simulate(self.dynamics, self.state, self.inputs[a], w, self.tau, self.substeps)
+        t = self.task.step(self.automaton_state, self.state)
+        self.steps += 1
+        self.automaton_state = t.state
+        self.accepting_visits += int(t.accepting)
+        violation = t.violation
+        if violation:
+            self.violations += 1
+        terminated = bool(violation and self.terminate_on_violation)
+        if violation and not self.terminate_on_violation:
+            a_lo = np.asarray(self.layout.arena.lo)
+            a_hi = np.asarray(self.layout.arena.hi)
+            self.state[:2] = np.clip(self.state[:2], a_lo, a_hi)
+            self.automaton_state = self.task.start(self.state).state
+        truncated = bool(self.steps >= self.episode_length and not terminated)
+        self.trail.append(self.state[:2].copy())
+        obs = self._observe()
+        info = self._info(violation, t.accepting)
+        if self.render_mode == "human":
+            self.render()
+        return obs, t.reward, terminated, truncated, info
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() called without a render_mode; pass render_mode= to gym.make "
+                f"(one of {self.metadata['render_modes']})"
+            )
+            return None
+        if self.render_mode == "ansi":
+            return ansi_map(self.layout, self.state, resolution=min(float(self.eta[0]), 0.25))
+        if self._renderer is None:
+            self._renderer = Renderer(self.layout)
+        if self.render_mode == "rgb_array":
+            return self._renderer.rgb_array(self.state, self.trail)
+        self._renderer.human(self.state, self.trail, self.metadata["render_fps"])
+        return None
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        d = self.__dict__.copy()
+        d["_renderer"] = None  # pygame surfaces and windows do not pickle
+        return d
+
+    # --- helpers -------------------------------------------------------------------------------
+
+    def _check_action(self, action: Any) -> int:
+        n = int(self.action_space.n)
+        try:
+            arr = np.asarray(action)
+            ok = arr.ndim == 0 and np.issubdtype(arr.dtype, np.integer)
+            a = int(arr) if ok else None
+        except (TypeError, ValueError):
+            a = None
+        if a is None or not 0 <= a < n:
+            raise ValueError(
+                f"invalid action {action!r}: expected an integer in 0..{n - 1} "
+                f"({', '.join(f'{i}={s}' for i, s in enumerate(self.input_names))})"
+            )
+        return a
+
+    def _draw_disturbance(self) -> Array:
+        """Always exactly ``state_dim`` draws, whatever the mode."""
+        r = self.np_random.uniform(-1.0, 1.0, size=len(self.disturbance))
+        if self.disturbance_mode == "extreme":
+            r = np.where(r >= 0, 1.0, -1.0)
+        return r * self.disturbance
+
+    def _observe(self):
+        self._colour = self._lookup(self.state)
+        if isinstance(self.sensor, TileSensor):
+            return self._colour
+        m = measure_position(self.sensor, self.state, self.np_random)
+        low, high = self.observation_space.low, self.observation_space.high
+        return np.clip(m, low, high).astype(np.float32)
+
+    def _info(self, violation: bool, accepting: bool) -> dict[str, Any]:
+        colour = self._colour
+        return {
+            "automaton_state": int(self.automaton_state),
+            "true_props": self.task.true_props(self.state),
+            "violation": bool(violation),
+            "cost": 1.0 if violation else 0.0,
+            "accepting": bool(accepting),
+            "accepting_visits": int(self.accepting_visits),
+            "violations": int(self.violations),
+            "tile_colour": self.layout.colours[colour],
+            "state": self.state.copy(),
+            "is_success": bool(
+                self.violations == 0 and self.accepting_visits >= self.success_visits
+            ),
+        }
+
+
+def _per_dim(value: float | Sequence[float], n: int, what: str) -> Array:
+    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    if arr.size == 1:
+        arr = np.full(n, float(arr[0]))
+    if arr.shape != (n,):
+        raise ValueError(f"{what} must have {n} entries (one per dimension), got {value!r}")
+    return arr

@@ -1,0 +1,84 @@
+"""The two sensors of the paper: the tile colour under the robot (Fig. 1) and a noisy position
+(Fig. 2). Both work on the position coordinates (the first two state dimensions)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from synthesis.problem import NoisyPositionSensor, TileSensor
+
+Array = np.ndarray
+
+
+def tile_colour(sensor: TileSensor, positions: Array) -> Array:
+    """Colour index (0 = plain) of the tile under each position, (N,) int64.
+
+    A position reads the tile whose half-open box ``[lo, hi)`` contains it, so on the edge
+    shared by two tiles it reads the tile above / to the right: the cell the position rounds to
+    in the abstraction grid (``UniformGrid.points_to_indices``), which makes the abstraction's
+    ``"interior"`` observation map exact. A position in no half-open tile (on the outer top or
+    right edge of the tiled floor) reads the first closed tile containing it, and 0 if none.
+    Every reading is one of the closed-tile readings of the set-valued sensor.
+    """
+    p = np.atleast_2d(np.asarray(positions, dtype=float))[:, :2]
+    out = np.zeros(len(p), dtype=np.int64)
+    done = np.zeros(len(p), dtype=bool)
+    for half_open in (True, False):
+        for box, colour in sensor.tiles:
+            lo = np.asarray(box.lo[:2])
+            hi = np.asarray(box.hi[:2])
+            below = p < hi if half_open else p <= hi
+            hit = np.all((p >= lo) & below, axis=1) & ~done
+            out[hit] = colour
+            done |= hit
+    return out
+
+
+def colour_at(sensor: TileSensor, position: Array) -> int:
+    """Colour index of the tile under one position (see :func:`tile_colour`)."""
+    return int(tile_colour(sensor, np.asarray(position, dtype=float)[None, :2])[0])
+
+
+class TileLookup:
+    """Fast colour lookup for single positions (the same answers as :func:`tile_colour`)."""
+
+    def __init__(self, sensor: TileSensor) -> None:
+        self.sensor = sensor
+        n = len(sensor.tiles)
+        self.lo = np.array([b.lo[:2] for b, _ in sensor.tiles], dtype=float).reshape(n, 2)
+        self.hi = np.array([b.hi[:2] for b, _ in sensor.tiles], dtype=float).reshape(n, 2)
+        self.colour = np.array([c for _, c in sensor.tiles], dtype=np.int64)
+
+    def __call__(self, position: Array) -> int:
+        if not len(self.colour):
+            return 0
+        x, y = float(position[0]), float(position[1])
+        lo, hi = self.lo, self.hi
+        inside = (lo[:, 0] <= x) & (lo[:, 1] <= y)
+        hit = inside & (x < hi[:, 0]) & (y < hi[:, 1])
+        k = int(np.argmax(hit))
+        if hit[k]:
+            return int(self.colour[k])
+        hit = inside & (x <= hi[:, 0]) & (y <= hi[:, 1])
+        k = int(np.argmax(hit))
+        return int(self.colour[k]) if hit[k] else 0
+
+
+def measure_position(
+    sensor: NoisyPositionSensor, position: Array, rng: np.random.Generator
+) -> Array:
+    """The measured position ``p + e`` with ``e`` uniform in ``[-epsilon, epsilon]`` per coordinate.
+
+    Always draws exactly two numbers from ``rng`` (keeps random streams aligned across policies).
+    """
+    p = np.asarray(position, dtype=float)[:2]
+    noise = rng.uniform(-sensor.epsilon, sensor.epsilon, size=2)
+    return p + noise
+
+
+def measurement_cell(sensor: NoisyPositionSensor, measurement: Array) -> Array:
+    """Per-coordinate index of the measurement-grid cell of ``measurement`` (cells of width
+    ``eta`` centred at integer multiples of ``eta``, as :class:`synthesis.grid.UniformGrid`)."""
+    m = np.atleast_2d(np.asarray(measurement, dtype=float))
+    eta = np.asarray(sensor.eta)
+    return np.floor(m / eta + 0.5).astype(np.int64)

@@ -1,0 +1,108 @@
+"""The full comparison study: every environment of the suite, several seeds, long training.
+
+    python scripts/bench_compare.py                      # budget "full" on every ABoCD env
+    python scripts/bench_compare.py --envs ABoCD-Tiles-v0 --timesteps 100000 --seeds 0,1,2
+    python scripts/bench_compare.py --update-docs        # also rewrite the table in
+                                                         # docs/comparison.md
+
+Each environment gets its own ``abocd compare`` run in ``OUT/<env id>/`` (cached, so an
+interrupted study resumes where it stopped). The combined Markdown table goes to
+``OUT/table.md``; with ``--update-docs`` it replaces the block between the markers
+``<!-- bench:table:begin -->`` and ``<!-- bench:table:end -->`` of ``docs/comparison.md``,
+and the trajectory picture of the first environment is copied to ``docs/img/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+BEGIN, END = "<!-- bench:table:begin -->", "<!-- bench:table:end -->"
+
+
+def suite_envs() -> list[str]:
+    """The registered ABoCD environment ids."""
+    import gymnasium as gym
+
+    import abocd_gym  # noqa: F401
+
+    return sorted(k for k in gym.registry if k.startswith("ABoCD-"))
+
+
+def main(argv: list[str] | None = None) -> int:
+    from baselines.compare import get_budget, markdown_table, run_compare, unavailable_notes
+
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--envs", help="comma-separated environment ids (default: the whole suite)")
+    p.add_argument("--budget", default="full")
+    p.add_argument("--timesteps", type=int)
+    p.add_argument("--seeds", help="comma-separated training seeds")
+    p.add_argument("--episodes", type=int)
+    p.add_argument("--synthesis-timeout", type=float)
+    p.add_argument("--out", default="runs/bench", type=Path)
+    p.add_argument("--workers", type=int, help="processes per comparison (default: cores)")
+    p.add_argument("--privileged", action="store_true", help="add the privileged PPO variant")
+    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--update-docs", action="store_true")
+    args = p.parse_args(argv)
+
+    envs = args.envs.split(",") if args.envs else suite_envs()
+    seeds = [int(s) for s in args.seeds.split(",")] if args.seeds else None
+    budget = get_budget(args.budget, timesteps=args.timesteps, seeds=seeds,
+                        episodes=args.episodes, synthesis_timeout_s=args.synthesis_timeout)
+    if args.privileged and "privileged" not in budget.policies:
+        budget = get_budget(args.budget, timesteps=budget.timesteps, seeds=budget.seeds,
+                            episodes=budget.episodes,
+                            synthesis_timeout_s=budget.synthesis_timeout_s,
+                            policies=(*budget.policies, "privileged"))
+    sections, first_picture = [], None
+    t0 = time.perf_counter()
+    for env_id in envs:
+        out = args.out / env_id
+        result = run_compare(env_id, out, budget, progress=not args.no_progress,
+                             workers=args.workers)
+        s = result["settings"]
+        notes = "".join(f"\n- {n}" for n in unavailable_notes(result))
+        sections.append(
+            f"### {env_id}\n\n{s['episodes']} evaluation episodes (seed {s['eval_seed']}), "
+            f"satisfied = no violation and >= {s['k_cycles']} cycles; rates with a 95 % "
+            f"t-interval over {len(s['seeds'])} training seeds in brackets, "
+            f"{s['timesteps']:,} PPO steps per seed.\n\n{markdown_table(result)}\n{notes}\n"
+        )
+        if first_picture is None and result["plots"]:
+            first_picture = out / result["plots"]["trajectories"]
+    table = "\n".join(sections)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "table.md").write_text(table)
+    (args.out / "bench.json").write_text(json.dumps(
+        {"envs": envs, "budget": budget.name, "wall_time_s": time.perf_counter() - t0}, indent=2))
+    print(f"wrote {args.out / 'table.md'} ({time.perf_counter() - t0:.0f} s)")
+    if args.update_docs:
+        doc = ROOT / "docs" / "comparison.md"
+        text = doc.read_text()
+        if BEGIN not in text or END not in text:
+            print(f"{doc} lacks the markers {BEGIN} / {END}", file=sys.stderr)
+            return 1
+        head, rest = text.split(BEGIN, 1)
+        _, tail = rest.split(END, 1)
+        doc.write_text(f"{head}{BEGIN}\n{table}\n{END}{tail}")
+        if first_picture is not None and first_picture.exists():
+            img = ROOT / "docs" / "img"
+            img.mkdir(exist_ok=True)
+            shutil.copy(first_picture, img / "comparison_trajectories.png")
+            lc = first_picture.with_name("learning_curves.png")
+            if lc.exists():
+                shutil.copy(lc, img / "comparison_learning_curves.png")
+        print(f"updated {doc}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

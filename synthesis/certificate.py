@@ -1,0 +1,379 @@
+"""An independent certificate for a synthesized output-feedback controller.
+
+:func:`certify` checks a Mealy controller against a finite system and an LTL formula without
+using any part of the synthesis engines or of :mod:`synthesis.automata`: it builds the closed
+loop of the system and the controller explicitly (over every observation the system may emit
+and every successor it may take), checks that no reachable closed-loop state is blocked, and
+then asks Spot's own product and emptiness check whether some run of the closed loop produces a
+word of the negated formula. Only :mod:`spot` (with its BDD module) and :mod:`numpy` are used.
+
+Word semantics: the letter of step ``k`` is a valuation of ``x_k``, the system's state when the
+controller reads the observation ``y_k`` (``y_k in H(x_k)``), applies ``u_k = action[z_k, y_k]``
+and moves to ``z_{k+1} = next_state[z_k, y_k]``; the system moves to some ``x_{k+1}`` in
+``F(x_k, u_k)``. A state may produce every valuation between its ``must`` and ``may`` sets.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import spot
+from spot import buddy
+
+from synthesis.finite_system import FiniteSystem
+from synthesis.mealy import MealyMachine
+
+__all__ = ["Certificate", "certify"]
+
+MAX_LISTED_BLOCKED = 50
+"""At most this many blocked closed-loop entries are listed (``blocked_total`` counts all)."""
+
+
+@dataclass
+class Certificate:
+    """The verdict of :func:`certify`.
+
+    ``ok`` holds iff the controller is feedback-composable with the system (no reachable
+    closed-loop state is blocked) and no closed-loop run violates the formula. ``blocked``
+    lists (up to :data:`MAX_LISTED_BLOCKED`) reachable ``(x, z, y)`` at which the controller is
+    undefined or picks an input that is not enabled (or does not exist). ``counterexample``,
+    when the formula can be violated, holds a lasso run of the closed loop (``prefix`` and
+    ``cycle`` of steps ``{x, z, y, u, letter}``) and its word as Spot prints it.
+    """
+
+    ok: bool
+    reason: str
+    closed_loop_states: int = 0
+    closed_loop_edges: int = 0
+    blocked: list[dict[str, object]] = field(default_factory=list)
+    blocked_total: int = 0
+    counterexample: dict[str, object] | None = None
+    seconds: float = 0.0
+
+    def summary(self) -> dict[str, object]:
+        """A JSON-serialisable dict of the verdict (for reports)."""
+        return {
+            "ok": self.ok,
+            "reason": self.reason,
+            "closed_loop_states": self.closed_loop_states,
+            "closed_loop_edges": self.closed_loop_edges,
+            "blocked_total": self.blocked_total,
+            "blocked": self.blocked,
+            "counterexample": self.counterexample,
+            "seconds": round(self.seconds, 4),
+        }
+
+
+def _formula_propositions(f: spot.formula) -> list[str]:
+    names: set[str] = set()
+
+    def visit(g: spot.formula) -> bool:
+        if g.kind() == spot.op_ap:
+            names.add(g.ap_name())
+        return False
+
+    f.traverse(visit)
+    return sorted(names)
+
+
+def _parse(formula: str | spot.formula) -> spot.formula:
+    if isinstance(formula, spot.formula):
+        return spot.formula(str(formula))
+    try:
+        return spot.formula(formula)
+    except SyntaxError as exc:
+        raise ValueError(f"cannot parse formula {formula!r}: {str(exc).strip()}") from None
+
+
+def _explore(
+    system: FiniteSystem, mealy: MealyMachine
+) -> tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[dict[str, object]], int
+]:
+    """Breadth-first closed loop over pairs ``x * Z + z`` reachable from ``X0 x {z0}``.
+
+    Returns the reachable pair codes (in discovery order), the edges ``(src, dst)`` as pair
+    codes with a witness ``(y, u)`` each, the blocked list and the number of blocked entries.
+    """
+    n_z = mealy.n_states
+    n_u = system.n_inputs
+    obs = np.asarray(system.observations, dtype=bool)
+    ptr = np.asarray(system.succ_ptr, dtype=np.int64)
+    idx = np.asarray(system.succ_idx, dtype=np.int64)
+    act = mealy.action
+    nxt = mealy.next_state
+
+    start = np.unique(np.asarray(system.initial, dtype=np.int64)) * n_z + mealy.initial
+    seen = np.zeros(system.n_states * n_z, dtype=bool)
+    seen[start] = True
+    order = [start]
+    frontier = start
+    e_src: list[np.ndarray] = []
+    e_dst: list[np.ndarray] = []
+    e_y: list[np.ndarray] = []
+    e_u: list[np.ndarray] = []
+    blocked: list[dict[str, object]] = []
+    blocked_total = 0
+    while frontier.size:
+        xs, zs = np.divmod(frontier, n_z)
+        # every (pair, y) with y in H(x)
+        rows, ys = np.nonzero(obs[xs])
+        src = frontier[rows]
+        x = xs[rows]
+        z = zs[rows]
+        u = act[z, ys]
+        z2 = nxt[z, ys]
+        undefined = u < 0
+        bad_input = ~undefined & (u >= n_u)
+        safe_u = np.where(undefined | bad_input, 0, u)
+        pair = x * n_u + safe_u
+        count = ptr[pair + 1] - ptr[pair]
+        disabled = ~undefined & ~bad_input & (count == 0)
+        bad = undefined | bad_input | disabled
+        if bad.any():
+            blocked_total += int(bad.sum())
+            for k in np.flatnonzero(bad)[: max(0, MAX_LISTED_BLOCKED - len(blocked))]:
+                if undefined[k]:
+                    why = "controller undefined at this observation"
+                elif bad_input[k]:
+                    why = f"input {int(u[k])} does not exist (system has {n_u} inputs)"
+                else:
+                    why = f"input {int(u[k])} is not enabled in state {int(x[k])}"
+                blocked.append(
+                    {
+                        "x": int(x[k]),
+                        "z": int(z[k]),
+                        "y": int(ys[k]),
+                        "u": int(u[k]),
+                        "reason": why,
+                    }
+                )
+        good = ~bad
+        src, x, ys, u, z2, pair, count = (
+            src[good],
+            x[good],
+            ys[good],
+            u[good],
+            z2[good],
+            pair[good],
+            count[good],
+        )
+        # expand CSR ranges: one row per successor x'
+        total = int(count.sum())
+        rep = np.repeat(np.arange(len(pair)), count)
+        offs = np.arange(total) - np.repeat(np.cumsum(count) - count, count)
+        succ = idx[ptr[pair][rep] + offs]
+        dst = succ * n_z + z2[rep]
+        e_src.append(src[rep])
+        e_dst.append(dst)
+        e_y.append(ys[rep])
+        e_u.append(u[rep])
+        new = np.unique(dst[~seen[dst]])
+        seen[new] = True
+        order.append(new)
+        frontier = new
+    states = np.concatenate(order)
+
+    def cat(parts: list[np.ndarray]) -> np.ndarray:
+        return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
+
+    src_a, dst_a, y_a, u_a = cat(e_src), cat(e_dst), cat(e_y), cat(e_u)
+    # one edge per (src, dst); keep the first witness
+    if src_a.size:
+        key = src_a * (system.n_states * n_z) + dst_a
+        _, first = np.unique(key, return_index=True)
+        src_a, dst_a, y_a, u_a = src_a[first], dst_a[first], y_a[first], u_a[first]
+    return states, src_a, dst_a, y_a, u_a, blocked, blocked_total
+
+
+def certify(
+    system: FiniteSystem,
+    mealy: MealyMachine,
+    formula: str | spot.formula,
+) -> Certificate:
+    """Check that ``mealy`` controls ``system`` so that every closed-loop run satisfies ``formula``.
+
+    Returns a :class:`Certificate`; ``ValueError`` only for a formula that does not parse or
+    names a proposition the system does not interpret.
+    """
+    t0 = time.perf_counter()
+    f = _parse(formula)
+    aps = _formula_propositions(f)
+    unknown = [p for p in aps if p not in system.propositions]
+    if unknown:
+        raise ValueError(
+            f"formula {str(formula)!r} uses proposition(s) {', '.join(unknown)} that the system "
+            f"does not interpret (system propositions: {', '.join(system.propositions) or '-'})"
+        )
+    if mealy.n_observations != system.n_observations:
+        return Certificate(
+            ok=False,
+            reason=(
+                f"controller reads {mealy.n_observations} observations but the system has "
+                f"{system.n_observations}"
+            ),
+            seconds=time.perf_counter() - t0,
+        )
+
+    states, src, dst, ys, us, blocked, blocked_total = _explore(system, mealy)
+    n_z = mealy.n_states
+
+    # --- the closed loop as a Spot automaton (all infinite runs accepted) -------------------
+    bdict = spot.make_bdd_dict()
+    aut = spot.make_twa_graph(bdict)
+    ap_var = {p: buddy.bdd_ithvar(aut.register_ap(p)) for p in aps}
+    col = {p: system.propositions.index(p) for p in aps}
+    aut.set_acceptance(0, spot.acc_code.t())
+    aut.prop_state_acc(True)
+
+    n_states = len(states)
+    order = np.argsort(states, kind="stable")
+    sorted_codes = states[order]
+
+    def state_of(codes: np.ndarray) -> np.ndarray:
+        return order[np.searchsorted(sorted_codes, codes)]
+
+    init_codes = np.unique(np.asarray(system.initial, dtype=np.int64)) * n_z + mealy.initial
+    multi_init = len(init_codes) > 1
+    offset = 1 if multi_init else 0
+    aut.new_states(n_states + offset)
+
+    # label of a step from x: the valuations x may produce, over the formula's propositions
+    # (bit 2i: must, bit 2i+1: may of proposition aps[i])
+    key = np.zeros(system.n_states, dtype=np.int64)
+    for i, p in enumerate(aps):
+        key |= system.pred_must[:, col[p]].astype(np.int64) << (2 * i)
+        key |= system.pred_may[:, col[p]].astype(np.int64) << (2 * i + 1)
+    keys, key_index = np.unique(key, return_inverse=True)
+    labels: list[object] = []
+    for k in keys.tolist():
+        lab = buddy.bddtrue
+        for i, p in enumerate(aps):
+            if k >> (2 * i) & 1:
+                lab = lab & ap_var[p]
+            elif not k >> (2 * i + 1) & 1:
+                lab = lab & -ap_var[p]
+        labels.append(lab)
+
+    src_x, src_z = np.divmod(src, n_z)
+    w_src = state_of(src) + offset
+    w_dst = state_of(dst) + offset
+    w_lab = key_index[src_x]
+    w_x, w_z, w_y, w_u = src_x, src_z, ys, us
+    if multi_init:
+        # a fresh initial state 0 copies the first step of every initial pair
+        first = np.isin(src, init_codes)
+        w_src = np.concatenate([w_src, np.zeros(int(first.sum()), dtype=w_src.dtype)])
+        w_dst = np.concatenate([w_dst, w_dst[first]])
+        w_lab = np.concatenate([w_lab, w_lab[first]])
+        w_x, w_z = np.concatenate([w_x, w_x[first]]), np.concatenate([w_z, w_z[first]])
+        w_y, w_u = np.concatenate([w_y, w_y[first]]), np.concatenate([w_u, w_u[first]])
+    new_edge = aut.new_edge
+    for s_, d_, l_ in zip(w_src.tolist(), w_dst.tolist(), w_lab.tolist(), strict=True):
+        new_edge(s_, d_, labels[l_])
+    aut.set_init_state(0 if multi_init else int(state_of(init_codes)[0]))
+    witness = _Witness(w_src, w_dst, w_x, w_z, w_y, w_u, w_lab, labels)
+
+    n_edges = len(src)
+    if blocked_total:
+        first = blocked[0]
+        reason = (
+            f"{blocked_total} reachable closed-loop "
+            f"{'entry is' if blocked_total == 1 else 'entries are'} blocked; first: "
+            f"state x={first['x']}, memory z={first['z']}, observation y={first['y']}: "
+            f"{first['reason']}"
+        )
+        cert = Certificate(
+            ok=False,
+            reason=reason,
+            closed_loop_states=n_states,
+            closed_loop_edges=n_edges,
+            blocked=blocked,
+            blocked_total=blocked_total,
+        )
+        # still look for a violation among the unblocked runs (useful diagnostics)
+        cex = _violation(aut, f, bdict, witness)
+        if cex is not None:
+            cert.counterexample = cex
+            cert.reason += "; and a run violates the formula"
+        cert.seconds = time.perf_counter() - t0
+        return cert
+
+    cex = _violation(aut, f, bdict, witness)
+    if cex is not None:
+        return Certificate(
+            ok=False,
+            reason=f"a closed-loop run violates the formula: {cex['word']}",
+            closed_loop_states=n_states,
+            closed_loop_edges=n_edges,
+            counterexample=cex,
+            seconds=time.perf_counter() - t0,
+        )
+    return Certificate(
+        ok=True,
+        reason=(
+            f"certified: {n_states} reachable closed-loop states, none blocked, "
+            "no run violates the formula"
+        ),
+        closed_loop_states=n_states,
+        closed_loop_edges=n_edges,
+        seconds=time.perf_counter() - t0,
+    )
+
+
+@dataclass
+class _Witness:
+    """The closed-loop edges as arrays: Spot state ids and the ``(x, z, y, u)`` of each step."""
+
+    src: np.ndarray
+    dst: np.ndarray
+    x: np.ndarray
+    z: np.ndarray
+    y: np.ndarray
+    u: np.ndarray
+    lab: np.ndarray
+    labels: list[object]
+
+    def step(self, s: int, d: int, letter: object) -> tuple[int, int, int, int]:
+        """A step from Spot state ``s`` to ``d`` whose label meets ``letter``."""
+        for k in np.flatnonzero((self.src == s) & (self.dst == d)).tolist():
+            if (self.labels[int(self.lab[k])] & letter) != buddy.bddfalse:
+                return int(self.x[k]), int(self.z[k]), int(self.y[k]), int(self.u[k])
+        return -1, -1, -1, -1
+
+
+def _violation(
+    aut: spot.twa_graph,
+    f: spot.formula,
+    bdict: spot.bdd_dict,
+    witness: _Witness,
+) -> dict[str, object] | None:
+    """Spot's product of the closed loop with the negated formula; a lasso if non-empty."""
+    neg = spot.translate(spot.formula.Not(f), dict=bdict)
+    prod = spot.product(aut, neg)
+    if prod.is_empty():
+        return None
+    run = prod.accepting_run()
+    left = [p[0] for p in prod.get_product_states()]
+
+    def steps(part: object, following: int) -> list[dict[str, object]]:
+        # copy each label while its step proxy is alive (``label`` is a reference into it)
+        seq: list[int] = []
+        labels: list[object] = []
+        for st in part:
+            seq.append(left[prod.state_number(st.s)])
+            labels.append(st.label & buddy.bddtrue)
+        out: list[dict[str, object]] = []
+        for i, s in enumerate(seq):
+            d = seq[i + 1] if i + 1 < len(seq) else following
+            x, z, y, u = witness.step(s, d, labels[i])
+            letter = spot.bdd_format_formula(bdict, labels[i])
+            out.append({"x": x, "z": z, "y": y, "u": u, "letter": letter})
+        return out
+
+    first_cycle = left[prod.state_number(run.cycle[0].s)]
+    prefix = steps(run.prefix, first_cycle) if len(run.prefix) else []
+    cycle = steps(run.cycle, first_cycle)
+    return {"word": str(spot.twa_word(run)), "prefix": prefix, "cycle": cycle}

@@ -1,0 +1,108 @@
+"""``abocd compare`` / ``abocd evaluate``: the documented keys, the certified zero, caching."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from abocd.cli import main
+from baselines.compare import COMPARE_KEYS, POLICY_KEYS, get_budget, run_compare
+from baselines.harness import METRIC_NAMES
+
+SMALL = "ABoCD-PointTiles-v0"
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    out = tmp_path_factory.mktemp("compare")
+    budget = get_budget("smoke", timesteps=256, seeds=(0, 1), episodes=20, policies=("mlp",))
+    result = run_compare(SMALL, out, budget, progress=False)
+    return out, result
+
+
+def test_compare_json_has_the_documented_keys(small_run: tuple[Path, dict]) -> None:
+    out, result = small_run
+    doc = json.loads((out / "compare.json").read_text())
+    assert set(COMPARE_KEYS) <= set(doc)
+    assert doc["schema"] == "abocd.compare/1"
+    assert list(doc["policies"]) == ["certified", "ppo-mlp", "random"]
+    for name, row in doc["policies"].items():
+        assert set(POLICY_KEYS) <= set(row), name
+        if row["available"]:
+            assert set(METRIC_NAMES) <= set(row["metrics"]), name
+    mlp = doc["policies"]["ppo-mlp"]
+    assert mlp["training"]["seeds"] == [0, 1] and len(mlp["per_seed"]) == 2
+    assert set(mlp["ci95"]) == set(METRIC_NAMES)
+    assert "synthesis" in doc["policies"]["certified"]
+    for plot in ("learning_curves", "training_violations", "trajectories"):
+        assert (out / doc["plots"][plot]).stat().st_size > 0
+
+
+def test_certified_controller_never_violates(small_run: tuple[Path, dict]) -> None:
+    _, result = small_run
+    cert = result["policies"]["certified"]
+    assert cert["available"], cert["reason"]
+    assert cert["episodes"] == 20
+    assert cert["violations"] == 0
+    assert cert["metrics"]["violation_rate"] == 0.0
+    assert all(s["aborted_episodes"] == 0 for s in cert["per_seed"])
+
+
+def test_evaluate_cli_certified(small_run: tuple[Path, dict], tmp_path: Path) -> None:
+    out, result = small_run
+    assert result["policies"]["certified"]["available"], result["policies"]["certified"]["reason"]
+    ctl = out / "certified" / "controller.json"
+    js = tmp_path / "cert.json"
+    assert main(["evaluate", SMALL, "--controller", str(ctl), "--episodes", "5",
+                 "--json", str(js)]) == 0  # fmt: skip
+    doc = json.loads(js.read_text())
+    assert doc["violations"] == 0 and doc["aborted_episodes"] == 0
+
+
+def test_rerun_is_cached(small_run: tuple[Path, dict]) -> None:
+    out, first = small_run
+    budget = get_budget("smoke", timesteps=256, seeds=(0, 1), episodes=20, policies=("mlp",))
+    again = run_compare(SMALL, out, budget, progress=False, plots=False)
+    assert again["policies"]["certified"]["synthesis"]["cached"]
+    assert again["policies"]["ppo-mlp"]["metrics"] == first["policies"]["ppo-mlp"]["metrics"]
+    assert again["wall_time_s"] < first["wall_time_s"]
+
+
+def test_unavailable_certified_is_reported_not_faked(tmp_path: Path) -> None:
+    budget = get_budget("smoke", timesteps=64, seeds=(0,), episodes=2, policies=("mlp",))
+    bogus = tmp_path / "missing.json"
+    result = run_compare(SMALL, tmp_path / "out", budget, controller_path=bogus,
+                         progress=False, plots=False)  # fmt: skip
+    cert = result["policies"]["certified"]
+    assert not cert["available"] and "missing.json" in cert["reason"]
+    assert cert["metrics"] == {} and cert["violations"] is None
+
+
+def test_evaluate_cli(small_run: tuple[Path, dict], tmp_path: Path) -> None:
+    out, _ = small_run
+    model = out / "ppo" / "mlp" / "seed0" / "model.zip"
+    assert main(["evaluate", SMALL, "--controller", str(model), "--episodes", "2"]) == 2
+    js = tmp_path / "eval.json"
+    args = ["evaluate", SMALL, "--controller", str(model), "--trust-model", "--episodes", "2",
+            "--json", str(js)]  # fmt: skip
+    assert main(args) == 0
+    doc = json.loads(js.read_text())
+    assert doc["episodes"] == 2 and len(doc["records"]) == 2
+    assert main(["evaluate", SMALL, "--controller", "random", "--episodes", "2"]) == 0
+
+
+def test_budgets_and_overrides() -> None:
+    demo = get_budget("demo")
+    assert demo.seeds == (0, 1) and demo.policies == ("mlp", "framestack", "lstm")
+    b = get_budget("demo", timesteps=123, seeds=[4], episodes=None)
+    assert (b.timesteps, b.seeds, b.episodes) == (123, (4,), demo.episodes)
+    with pytest.raises(ValueError, match="unknown budget"):
+        get_budget("huge")
+    with pytest.raises(ValueError, match="unknown PPO policy"):
+        get_budget("demo", policies=["dqn"])
+
+
+def test_compare_cli_rejects_unknown_env(tmp_path: Path) -> None:
+    assert main(["compare", "ABoCD-Nope-v0", "--budget", "smoke", "--out", str(tmp_path)]) == 2

@@ -1,0 +1,120 @@
+"""The evaluation harness: seeded, repeatable, and able to fail."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import abocd_gym  # noqa: F401
+from baselines.harness import (
+    EpisodeRecord,
+    RandomPolicy,
+    aggregate,
+    evaluate,
+    metrics_from_records,
+    t_interval,
+    wilson_interval,
+)
+
+SMALL = "ABoCD-PointTiles-v0"
+DEFAULT = "ABoCD-Tiles-v0"
+
+
+def _space(env_id: str) -> gym.spaces.Space:
+    env = gym.make(env_id)
+    try:
+        return env.action_space
+    finally:
+        env.close()
+
+
+def test_random_policy_violates_on_default_layout() -> None:
+    m = evaluate(RandomPolicy(_space(DEFAULT), seed=0), DEFAULT, episodes=10, seed=0)
+    assert m.violations > 0
+    assert m.violation_rate > 0
+    assert m.satisfaction_rate < 1.0
+    assert 0 < m.violation_step_rate <= 1
+
+
+def test_identical_seeds_give_identical_metrics() -> None:
+    runs = [
+        evaluate(RandomPolicy(_space(SMALL), seed=3), SMALL, episodes=4, seed=7,
+                 record_positions=2)
+        for _ in range(2)
+    ]  # fmt: skip
+    a, b = (r.summary() for r in runs)
+    a.pop("wall_time_s")
+    b.pop("wall_time_s")
+    assert a == b
+    assert [r.positions for r in runs[0].records] == [r.positions for r in runs[1].records]
+    assert [r.seed for r in runs[0].records] == [7, 8, 9, 10]
+
+
+def test_different_actions_draw_the_same_disturbances() -> None:
+    """The premise of 'same disturbance realisations': the env's generator advances the same
+    way whatever the actions."""
+    states = []
+    for action in (0, 1):
+        env = gym.make(SMALL)
+        env.reset(seed=123)
+        for _ in range(3):
+            env.step(action)
+        states.append(env.unwrapped.np_random.bit_generator.state)
+        env.close()
+    assert states[0] == states[1]
+
+
+def test_metrics_definitions() -> None:
+    def rec(steps: int, viol: int, cycles: int) -> EpisodeRecord:
+        return EpisodeRecord(seed=0, steps=steps, ret=float(cycles), cost=float(viol),
+                             violation_steps=viol, cycles=cycles,
+                             satisfied=viol == 0 and cycles >= 2, terminated=False)  # fmt: skip
+
+    m = metrics_from_records([rec(100, 0, 2), rec(50, 1, 3), rec(100, 0, 1)], seed=0, k_cycles=2)
+    assert m.satisfaction_rate == pytest.approx(1 / 3)
+    assert m.violation_rate == pytest.approx(1 / 3)
+    assert m.violation_step_rate == pytest.approx(1 / 250)
+    assert m.mean_cycles == pytest.approx(2.0)
+    assert m.steps_per_cycle == pytest.approx(250 / 6)
+    lo, hi = m.satisfaction_ci95
+    assert 0 < lo < 1 / 3 < hi < 1
+
+
+def test_intervals() -> None:
+    mean, half = t_interval([1.0, 2.0, 3.0])
+    assert mean == pytest.approx(2.0)
+    assert half == pytest.approx(4.303 * 1.0 / np.sqrt(3), rel=1e-3)
+    assert t_interval([0.5]) == (0.5, None)
+    lo, hi = wilson_interval(0, 50)
+    assert lo == 0 and 0 < hi < 0.1
+    agg = aggregate([
+        metrics_from_records([EpisodeRecord(0, 10, 1.0, 0.0, 0, 1, True, False)], seed=0,
+                             k_cycles=1),
+        metrics_from_records([EpisodeRecord(0, 10, 0.0, 1.0, 1, 0, False, True)], seed=0,
+                             k_cycles=1),
+    ])  # fmt: skip
+    assert agg["mean"]["satisfaction_rate"] == pytest.approx(0.5)
+    assert agg["ci95"]["satisfaction_rate"] > 0.5
+    assert agg["violations"] == 1
+
+
+def test_bad_arguments() -> None:
+    with pytest.raises(ValueError, match="episodes"):
+        evaluate(RandomPolicy(_space(SMALL)), SMALL, episodes=0)
+
+
+def test_harness_drives_a_refined_mealy_controller() -> None:
+    """The certified controller's class (``RefinedController``) runs through the same harness;
+    here a one-state Mealy machine that always moves north: it hits the arena wall."""
+    from synthesis.controller import refined_controller_for
+    from synthesis.mealy import MealyMachine
+
+    env = gym.make(SMALL)
+    problem = env.unwrapped.control_problem
+    env.close()
+    n_obs = problem.sensor.n_observations
+    north = MealyMachine(1, n_obs, 0, np.zeros((1, n_obs)), np.zeros((1, n_obs)))
+    m = evaluate(refined_controller_for(problem, north), SMALL, episodes=3, seed=0)
+    assert m.aborted_episodes == 0
+    assert m.violation_rate == 1.0 and m.mean_cycles == 0
