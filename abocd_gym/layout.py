@@ -67,6 +67,8 @@ ROBOT_KEYS: dict[str, type | tuple[type, ...]] = {
     "eta": list,  # default abstraction resolution per state dimension
     "substeps": int,  # RK4 steps per sampling period of the true simulator
     "episode_length": int,  # steps before truncation
+    "heading_lattice": bool,  # unicycle: turns are exact multiples of eta[2], heading undisturbed
+    "inputs": list,  # names of the robot's inputs to offer, in action order
 }
 SENSOR_KEYS: dict[str, type | tuple[type, ...]] = {
     "epsilon": (int, float),  # NoisyPosition: measurement error bound per coordinate (m)
@@ -324,9 +326,12 @@ def validate(layout: Layout) -> None:
                 raise LayoutError(f"unknown key {section}.{k}; known: {', '.join(sorted(keys))}")
             kinds = keys[k]
             kinds = kinds if isinstance(kinds, tuple) else (kinds,)
-            if isinstance(v, bool) or not isinstance(v, kinds):
+            if (isinstance(v, bool) and bool not in kinds) or not isinstance(v, kinds):
                 raise LayoutError(f"{section}.{k} = {v!r} has the wrong type")
-            if isinstance(v, list) and not all(
+            if k == "inputs":
+                if not v or not all(isinstance(e, str) for e in v):
+                    raise LayoutError(f"{section}.{k} = {v!r} must be a list of input names")
+            elif isinstance(v, list) and not all(
                 isinstance(e, int | float) and not isinstance(e, bool) for e in v
             ):
                 raise LayoutError(f"{section}.{k} = {v!r} must be a list of numbers")

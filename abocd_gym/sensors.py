@@ -16,22 +16,33 @@ def tile_colour(sensor: TileSensor, positions: Array) -> Array:
     A position reads the tile whose half-open box ``[lo, hi)`` contains it, so on the edge
     shared by two tiles it reads the tile above / to the right: the cell the position rounds to
     in the abstraction grid (``UniformGrid.points_to_indices``), which makes the abstraction's
-    ``"interior"`` observation map exact. A position in no half-open tile (on the outer top or
-    right edge of the tiled floor) reads the first closed tile containing it, and 0 if none.
-    Every reading is one of the closed-tile readings of the set-valued sensor.
+    ``"interior"`` observation map exact. On the outer top / right edge of the tiled floor, where
+    no half-open tile contains the position, the coordinate on that edge is compared closed (the
+    others stay half-open), so it reads the tile whose cell the position is clipped to; a
+    position on no tile reads 0. Every reading is one of the closed-tile readings of the
+    set-valued sensor.
     """
     p = np.atleast_2d(np.asarray(positions, dtype=float))[:, :2]
     out = np.zeros(len(p), dtype=np.int64)
     done = np.zeros(len(p), dtype=bool)
-    for half_open in (True, False):
+    for closed in _CLOSED_PASSES:
         for box, colour in sensor.tiles:
             lo = np.asarray(box.lo[:2])
             hi = np.asarray(box.hi[:2])
-            below = p < hi if half_open else p <= hi
+            below = np.where(closed, p <= hi, p < hi)
             hit = np.all((p >= lo) & below, axis=1) & ~done
             out[hit] = colour
             done |= hit
     return out
+
+
+# which coordinates are compared closed at the upper side, tried in this order
+_CLOSED_PASSES = (
+    np.array([False, False]),
+    np.array([False, True]),
+    np.array([True, False]),
+    np.array([True, True]),
+)
 
 
 def colour_at(sensor: TileSensor, position: Array) -> int:
@@ -55,13 +66,17 @@ class TileLookup:
         x, y = float(position[0]), float(position[1])
         lo, hi = self.lo, self.hi
         inside = (lo[:, 0] <= x) & (lo[:, 1] <= y)
-        hit = inside & (x < hi[:, 0]) & (y < hi[:, 1])
+        xo, yo = x < hi[:, 0], y < hi[:, 1]
+        hit = inside & xo & yo
         k = int(np.argmax(hit))
         if hit[k]:
             return int(self.colour[k])
-        hit = inside & (x <= hi[:, 0]) & (y <= hi[:, 1])
-        k = int(np.argmax(hit))
-        return int(self.colour[k]) if hit[k] else 0
+        xc, yc = x <= hi[:, 0], y <= hi[:, 1]
+        for hit in (inside & xo & yc, inside & xc & yo, inside & xc & yc):
+            k = int(np.argmax(hit))
+            if hit[k]:
+                return int(self.colour[k])
+        return 0
 
 
 def measure_position(

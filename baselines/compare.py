@@ -84,9 +84,9 @@ BUDGETS: dict[str, Budget] = {
     "smoke": Budget("smoke", 512, (0,), 3, 60.0, description="for tests: seconds"),
     "demo": Budget(
         "demo",
-        timesteps=15_000,
+        timesteps=50_000,
         seeds=(0, 1),
-        episodes=20,
+        episodes=50,
         synthesis_timeout_s=180.0,
         description="about 10 minutes on 2 CPU cores",
     ),
@@ -132,9 +132,17 @@ class Certified:
     path: Path | None = None
 
 
-def load_certified(path: str | Path, env_id: str, env_kwargs: dict[str, Any] | None = None) -> Any:
+def load_certified(
+    path: str | Path,
+    env_id: str,
+    env_kwargs: dict[str, Any] | None = None,
+    *,
+    check_digest: bool = False,
+) -> Any:
     """The certified controller in the controller file ``path`` (JSON; safe to load), refined
-    to the environment's robot (Thm. 1) and ready for the harness (SB3-style ``predict``)."""
+    to the environment's robot (Thm. 1) and ready for the harness (SB3-style ``predict``).
+    ``check_digest`` rebuilds the abstraction and requires the file's digest (a controller file
+    from elsewhere must be for exactly this abstraction)."""
     import gymnasium as gym
 
     import abocd_gym  # noqa: F401
@@ -147,7 +155,7 @@ def load_certified(path: str | Path, env_id: str, env_kwargs: dict[str, Any] | N
         for module in (controller_file, ctl):
             loader = getattr(module, "load_refined_controller", None)
             if callable(loader):
-                return loader(path, env)
+                return loader(path, env, check_digest=check_digest)
         problem = find_problem(env)
         if problem is None:
             raise ValueError(f"{env_id} does not expose its control problem")
@@ -342,7 +350,7 @@ def _cached_eval(
     use_cache: bool,
 ) -> tuple[dict[str, Any], list[list[list[float]]]]:
     """The harness summary and recorded trajectories, from ``cache`` when the key matches."""
-    key = {**key, "env_code": code_digest("abocd_gym"), "harness": code_digest("baselines"),
+    key = {**key, "env_code": code_digest("abocd_gym"), "harness": _harness_digest(),
            "episodes": episodes, "seed": seed, "k_cycles": k_cycles,
            "env_kwargs": env_kwargs or {}, "record_positions": record_positions}  # fmt: skip
     h = config_hash(key)
@@ -363,6 +371,19 @@ def _cached_eval(
     cache.parent.mkdir(parents=True, exist_ok=True)
     cache.write_text(json.dumps({"hash": h, "summary": m.summary(), "trajectories": trajs}))
     return m.summary(), trajs
+
+
+def _harness_digest() -> str:
+    """The evaluation code's digest (``harness.py``, ``ppo.py``): evaluations are recomputed
+    when it changes, not when the plots or the table do."""
+    import hashlib
+
+    from baselines import harness, ppo
+
+    h = hashlib.sha256()
+    for mod in (harness, ppo):
+        h.update(Path(mod.__file__).read_bytes())
+    return h.hexdigest()[:16]
 
 
 def _metrics_like(summary: dict[str, Any]) -> EvalMetrics:

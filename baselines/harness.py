@@ -300,6 +300,21 @@ class _InfoTap(gym.Wrapper):
         return obs, r, term, trunc, info
 
 
+def _check_spaces(policy: Any, env: gym.Env, env_id: str) -> None:
+    """A policy that declares its spaces (SB3 models do) must match the environment's."""
+    for attr in ("action_space", "observation_space"):
+        declared = getattr(getattr(policy, "model", policy), attr, None)
+        if declared is None or isinstance(policy, RandomPolicy):
+            continue
+        actual = getattr(env, attr)
+        if declared != actual:
+            env.close()
+            raise ValueError(
+                f"the policy's {attr} {declared} does not match {env_id}'s {actual} "
+                "(trained on another version or variant of the environment?)"
+            )
+
+
 def evaluate(
     policy: Policy,
     env_id: str,
@@ -330,6 +345,7 @@ def evaluate(
 
     tap = _InfoTap(gym.make(env_id, **(env_kwargs or {})))
     env = wrapper(tap) if wrapper is not None else tap
+    _check_spaces(policy, env, env_id)
     t0 = time.perf_counter()
     records: list[EpisodeRecord] = []
     try:

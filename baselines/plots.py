@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import textwrap
 import warnings
 from pathlib import Path
 from typing import Any
@@ -137,9 +138,11 @@ def training_violations(result: dict[str, Any], path: Path) -> None:
                 ax.fill_between(grid, curves.min(0), curves.max(0), color=c, alpha=0.15,
                                 linewidth=0)  # fmt: skip
         cert, label = _certified_label(result)
-        ax.axhline(0, color="black", ls="--",
-                   label="certified: 0 (no training, correct by construction)"
-                   if cert is not None else label)  # fmt: skip
+        if cert is not None:
+            ax.axhline(0, color="black", ls="--",
+                       label="certified: 0 (no training, correct by construction)")  # fmt: skip
+        else:  # no line for a controller that does not exist
+            ax.plot([], [], color="black", ls="--", label=label)
         ax.set_xlabel("training timesteps")
         ax.set_title(title)
         ax.grid(alpha=0.3)
@@ -239,8 +242,9 @@ def trajectories_plot(
         label = name + (" (privileged)" if row.get("privileged") else "")
         if not row["available"]:
             ax.set_title(f"{label}\nnot available", fontsize=9)
-            ax.text(0.5, 0.5, (row.get("reason") or "")[:60], transform=ax.transAxes,
-                    ha="center", va="center", fontsize=7, wrap=True)  # fmt: skip
+            ax.text(0.5, 0.5, textwrap.fill(row.get("reason") or "", 40),
+                    transform=ax.transAxes, ha="center", va="center", fontsize=7,
+                    bbox={"facecolor": "white", "alpha": 0.85})  # fmt: skip
         else:
             m = row["metrics"]
             ax.set_title(f"{label}\nsat {m['satisfaction_rate']:.0%}, "

@@ -71,7 +71,8 @@ def main(argv: list[str] | None = None) -> int:
         s = result["settings"]
         notes = "".join(f"\n- {n}" for n in unavailable_notes(result))
         sections.append(
-            f"### {env_id}\n\n{s['episodes']} evaluation episodes (seed {s['eval_seed']}), "
+            f"#### {env_id}\n\nBudget `{result['budget']}`: {s['episodes']} evaluation "
+            f"episodes (seeds {s['eval_seed']}..{s['eval_seed'] + s['episodes'] - 1}), "
             f"satisfied = no violation and >= {s['k_cycles']} cycles; rates with a 95 % "
             f"t-interval over {len(s['seeds'])} training seeds in brackets, "
             f"{s['timesteps']:,} PPO steps per seed.\n\n{markdown_table(result)}\n{notes}\n"

@@ -33,7 +33,7 @@ POINT_SIZES = [8, 16, 32, 64, 100, 142]
 HEADING_SIZES = [8, 16, 24, 32, 50]
 QUICK_POINT = [8, 16, 24]
 QUICK_HEADING = [8, 12]
-SAT_POINT = [4, 6, 8]
+SAT_POINT = [4, 6, 8, 12]
 TILES_ETAS = [
     None,
     [0.125, 0.125, math.pi / 8],
@@ -156,8 +156,7 @@ def specs(args: argparse.Namespace) -> list[dict]:
                                 engine="counting", timeout=args.timeout))
         if "sat" in engines:
             for n in SAT_POINT:
-                sysk = dict(n=n, seed=seed, pattern="latin", colours=5, pickup=[(0, 0)],
-                            dropoff=[(n - 1, n - 1)])
+                sysk = dict(n=n, seed=seed, pattern="latin", colours=5)
                 for eng in ("sat", "knowledge"):
                     out.append(dict(kind="grid", family="point-small", size=n, seed=seed,
                                     system=sysk, engine=eng, timeout=args.timeout))
@@ -174,7 +173,7 @@ def plot(rows: list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax_t, ax_m) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (ax_t, ax_m) = plt.subplots(1, 2, figsize=(11, 5.2))
     styles = {
         ("point", "knowledge"): ("C0", "o", "knowledge, point robot"),
         ("heading8", "knowledge"): ("C1", "s", "knowledge, 8 headings (start heading known)"),
@@ -183,7 +182,7 @@ def plot(rows: list[dict], path: Path) -> None:
         ("heading8", "counting"): ("C4", "v", "counting game, 8 headings"),
         ("point-small", "sat"): ("C3", "x", "SAT (bounded), point robot"),
         ("point-small", "knowledge"): ("C5", "+", "knowledge, same small instances"),
-        ("tiles-v0", "knowledge"): ("k", "D", "knowledge, Tiles-v0 abstraction"),
+        ("tiles-v0", "knowledge"): ("k", "D", "knowledge, Tiles-v0 at finer eta"),
     }
     for (fam, eng), (col, mk, label) in styles.items():
         pts = [r for r in rows if r["family"] == fam and r["engine"] == eng and "cells" in r]
@@ -209,11 +208,12 @@ def plot(rows: list[dict], path: Path) -> None:
         ax.set_xlabel("abstract states (cells)")
         ax.grid(True, which="both", alpha=0.3)
     ax_t.set_yscale("log")
-    ax_t.set_ylabel("seconds to a verdict (hollow: undecided)")
+    ax_t.set_ylabel("seconds to a verdict (hollow, or x on the limit: undecided)")
     ax_m.set_ylabel("peak memory (MiB)")
-    ax_t.legend(fontsize=7, loc="upper left")
+    handles, labels = ax_t.get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=7.5, loc="lower center", ncol=4, frameon=False)
     fig.suptitle(f"Synthesis scaling, task {TASK}", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
 
@@ -229,12 +229,27 @@ def main() -> int:
                     help="skip the ABoCD-Tiles-v0 abstractions")
     ap.add_argument("--out", default=str(ROOT / "docs" / "img" / "scaling.json"))
     ap.add_argument("--plot", default=str(ROOT / "docs" / "img" / "scaling.png"))
+    ap.add_argument("--plot-only", action="store_true", help="redraw the plot from --out")
+    ap.add_argument("--rerun", default=None, metavar="FAMILY:SIZE:ENGINE,...",
+                    help="rerun only these runs and replace them in the existing --out JSON")
     args = ap.parse_args()
     if args.one:
         print(json.dumps(run_one(json.loads(args.one))))
         return 0
-    rows = []
-    for spec in specs(args):
+    if args.plot_only:
+        plot(json.loads(Path(args.out).read_text()), Path(args.plot))
+        return 0
+    todo = specs(args)
+    rows: list[dict] = []
+    if args.rerun:
+        keep = {tuple(x.split(":")) for x in args.rerun.split(",")}
+
+        def key(d: dict) -> tuple[str, str, str]:
+            return (str(d["family"]), str(d["size"]), str(d["engine"]))
+
+        todo = [sp for sp in todo if key(sp) in keep]
+        rows = [r for r in json.loads(Path(args.out).read_text()) if key(r) not in keep]
+    for spec in todo:
         r = run_isolated(spec, args.timeout * 1.5 + 120)
         row = {k: v for k, v in spec.items() if k not in ("system", "options")}
         row.update(r)

@@ -321,6 +321,54 @@ def initial_cells(problem: ControlProblem, grid: UniformGrid) -> Array:
     return np.flatnonzero(mask)
 
 
+def lattice_cell_radius(problem: ControlProblem, grid: UniformGrid, post: object) -> Array | None:
+    """Start radii for :func:`abstract`: ``lattice_tolerance`` in lattice dims, else ``eta / 2``.
+
+    A lattice dimension must carry no disturbance, the start region must lie within the
+    tolerance of cell centres there, and every input must map each lattice value of every cell
+    onto a lattice value again (checked on all (cell, input) pairs; ``ProblemAbstractionError``
+    names the first dimension, input and cell that leave the lattice).
+    """
+    dims = tuple(problem.lattice_dims)
+    if not dims:
+        return None
+    tol = float(problem.lattice_tolerance)
+    radius = grid.eta / 2
+    for d in dims:
+        if not 0 <= d < grid.dim:
+            raise ProblemAbstractionError(f"lattice dimension {d} out of range")
+        if problem.disturbance[d] != 0:
+            raise ProblemAbstractionError(
+                f"lattice dimension {d} has disturbance bound {problem.disturbance[d]}, not 0"
+            )
+        if tol <= 0 or tol >= grid.eta[d] / 4:
+            raise ProblemAbstractionError(f"lattice_tolerance {tol} must be in (0, eta/4)")
+        for bound in (problem.start.lo[d], problem.start.hi[d]):
+            off = (bound - grid.first[d]) / grid.eta[d]
+            if abs(off - round(off)) * grid.eta[d] > tol:
+                raise ProblemAbstractionError(
+                    f"start region bound {bound} of lattice dimension {d} is not a cell centre"
+                )
+        if problem.start.hi[d] - problem.start.lo[d] > 2 * tol:
+            raise ProblemAbstractionError(f"start region must fix lattice dimension {d}")
+    centres = grid.ids_to_points(np.arange(grid.size))
+    inputs = problem.input_array
+    for j, u in enumerate(inputs):
+        nxt = np.asarray(post(centres.copy(), np.repeat(u[None, :], len(centres), 0)), dtype=float)
+        for d in dims:
+            off = (nxt[:, d] - grid.first[d]) / grid.eta[d]
+            err = np.abs(off - np.round(off)) * grid.eta[d]
+            bad = np.flatnonzero(err > tol)
+            if len(bad):
+                raise ProblemAbstractionError(
+                    f"input {j} moves lattice dimension {d} off the lattice by {err[bad[0]]:.3g} "
+                    f"in cell {int(bad[0])} (a turn must be a whole number of grid steps)"
+                )
+    radius = radius.copy()
+    radius[list(dims)] = tol
+    return radius
+
+
 def build_problem_abstraction(
     problem: ControlProblem,
     eta: float | tuple[float, ...] | None = None,
@@ -351,12 +399,14 @@ def build_problem_abstraction(
             raise ProblemAbstractionError(f"position dimension {d} cannot be periodic")
         dom_lo[d] = problem.state_lb[d]
         dom_hi[d] = problem.state_ub[d]
+    cell_radius = lattice_cell_radius(problem, grid, post)
     abs_ = abstract(
         grid,
         problem.input_array,
         post,
         radius,
         domain=(dom_lo, dom_hi),
+        cell_radius=cell_radius,
         chunk_pairs=chunk_pairs,
         progress=progress,
     )

@@ -365,6 +365,7 @@ def abstract(
     measurement_error: Sequence[float] | Array | None = None,
     translation: str | Sequence[int] | None = None,
     domain: tuple[Sequence[float], Sequence[float]] | None = None,
+    cell_radius: Sequence[float] | Array | None = None,
     chunk_pairs: int = 8192,
     progress: bool = False,
 ) -> Abstraction:
@@ -383,6 +384,10 @@ def abstract(
     - ``domain``: ``(lo, hi)`` replacing SCOTS's out-of-domain bounds ``first - eta/2`` and
       ``last + eta/2`` (non-periodic dimensions; ``nan`` entries keep SCOTS's bound). A pair is out
       of domain when ``left <= lo`` or ``right >= hi`` in some dimension.
+    - ``cell_radius``: the start radius per dimension before padding, default ``eta / 2`` (the
+      whole cell, as SCOTS). A smaller entry is only sound when the states that matter lie within
+      that radius of a cell centre in that dimension (a lattice dimension, see
+      :attr:`synthesis.problem.ControlProblem.lattice_dims`).
     """
     t_wall = time.perf_counter()
     t_cpu = time.process_time()
@@ -392,7 +397,10 @@ def abstract(
     z = g.eta / 1e10 if measurement_error is None else np.asarray(measurement_error, dtype=float)
     if z.shape != (g.dim,) or np.any(z < 0):
         raise AbstractionError(f"measurement_error must be {g.dim} non-negative numbers, got {z}")
-    r_start = g.eta / 2 + z
+    r_cell = g.eta / 2 if cell_radius is None else np.asarray(cell_radius, dtype=float)
+    if r_cell.shape != (g.dim,) or np.any(r_cell < 0) or np.any(r_cell > g.eta / 2):
+        raise AbstractionError(f"cell_radius must be {g.dim} numbers in [0, eta/2], got {r_cell}")
+    r_start = r_cell + z
     dom_lo = g.first - g.eta / 2
     dom_hi = g.last + g.eta / 2
     if domain is not None:

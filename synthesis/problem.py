@@ -103,6 +103,11 @@ class ControlProblem:
     position coordinates) where it holds; ``outside`` names the proposition that also holds
     outside ``[state_lb, state_ub]`` in the position coordinates (leaving the arena is a
     violation). ``eta`` is the default abstraction resolution.
+
+    ``lattice_dims`` are dimensions whose value at every sampling instant lies exactly on the
+    abstraction grid's cell centres (a heading that only changes by whole grid steps and has no
+    disturbance): the start region and the dynamics keep it there, so the abstraction may start
+    from a radius of ``lattice_tolerance`` instead of the half cell in those dimensions.
     """
 
     name: str
@@ -123,6 +128,8 @@ class ControlProblem:
     outside: str | None = "obstacle"
     position_dims: tuple[int, ...] = (0, 1)
     integration_steps: int = 10
+    lattice_dims: tuple[int, ...] = ()
+    lattice_tolerance: float = 1e-9
     extra: dict[str, object] = field(default_factory=dict)
 
     @property

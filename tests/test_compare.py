@@ -17,8 +17,11 @@ SMALL = "ABoCD-PointTiles-v0"
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("compare")
-    budget = get_budget("smoke", timesteps=256, seeds=(0, 1), episodes=20, policies=("mlp",))
-    result = run_compare(SMALL, out, budget, progress=False)
+    # the point robot synthesizes in seconds; the limit keeps a failing synthesizer from
+    # stalling the suite
+    budget = get_budget("smoke", timesteps=256, seeds=(0, 1), episodes=20, policies=("mlp",),
+                        synthesis_timeout_s=20.0)  # fmt: skip
+    result = run_compare(SMALL, out, budget, progress=False, workers=1)
     return out, result
 
 
@@ -63,8 +66,9 @@ def test_evaluate_cli_certified(small_run: tuple[Path, dict], tmp_path: Path) ->
 
 def test_rerun_is_cached(small_run: tuple[Path, dict]) -> None:
     out, first = small_run
-    budget = get_budget("smoke", timesteps=256, seeds=(0, 1), episodes=20, policies=("mlp",))
-    again = run_compare(SMALL, out, budget, progress=False, plots=False)
+    budget = get_budget("smoke", timesteps=256, seeds=(0, 1), episodes=20, policies=("mlp",),
+                        synthesis_timeout_s=20.0)  # fmt: skip
+    again = run_compare(SMALL, out, budget, progress=False, plots=False, workers=1)
     assert again["policies"]["certified"]["synthesis"]["cached"]
     assert again["policies"]["ppo-mlp"]["metrics"] == first["policies"]["ppo-mlp"]["metrics"]
     assert again["wall_time_s"] < first["wall_time_s"]
@@ -74,7 +78,7 @@ def test_unavailable_certified_is_reported_not_faked(tmp_path: Path) -> None:
     budget = get_budget("smoke", timesteps=64, seeds=(0,), episodes=2, policies=("mlp",))
     bogus = tmp_path / "missing.json"
     result = run_compare(SMALL, tmp_path / "out", budget, controller_path=bogus,
-                         progress=False, plots=False)  # fmt: skip
+                         progress=False, plots=False, workers=1)  # fmt: skip
     cert = result["policies"]["certified"]
     assert not cert["available"] and "missing.json" in cert["reason"]
     assert cert["metrics"] == {} and cert["violations"] is None

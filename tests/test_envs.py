@@ -213,10 +213,10 @@ def test_default_grids() -> None:
         sizes[env_id] = tuple(
             int(v) for v in UniformGrid(p.state_lb, p.state_ub, p.eta, p.periodic).n
         )
-    assert sizes["ABoCD-Tiles-v0"] == (16, 16, 8)
+    assert sizes["ABoCD-Tiles-v0"] == (32, 32, 4)
     assert sizes["ABoCD-PointTiles-v0"] == (6, 6)
     assert sizes["ABoCD-PointNoisyPosition-v0"] == (8, 8)
-    for env_id, n in (("ABoCD-NoisyPosition-v0", 9), ("ABoCD-PointNoisyPosition-v0", 17)):
+    for env_id, n in (("ABoCD-NoisyPosition-v0", 34), ("ABoCD-PointNoisyPosition-v0", 17)):
         s = make(env_id).unwrapped.control_problem.sensor
         assert tuple(UniformGrid(s.lb, s.ub, s.eta).n) == (n, n)
 
@@ -224,8 +224,8 @@ def test_default_grids() -> None:
 def test_invalid_actions_are_rejected_with_the_range() -> None:
     env = make("ABoCD-Tiles-v0").unwrapped
     env.reset(seed=0)
-    for bad in (5, -1, 1.5, "forward", None):
-        with pytest.raises(ValueError, match=r"0\.\.4"):
+    for bad in (3, -1, 1.5, "forward", None):
+        with pytest.raises(ValueError, match=r"0\.\.2"):
             env.step(bad)
     env.step(np.int64(2))
 
@@ -248,6 +248,7 @@ def test_keyword_arguments_reach_the_problem() -> None:
         "ABoCD-NoisyPosition-v0",
         epsilon=0.05,
         tau=0.5,
+        heading_lattice=False,
         disturbance=0.0,
         episode_length=7,
         spec="G !obstacle & F pickup",
@@ -257,7 +258,7 @@ def test_keyword_arguments_reach_the_problem() -> None:
     assert p.formula == "G !obstacle & F pickup"
     env.reset(seed=0)
     for _ in range(7):
-        *_, term, trunc, _ = env.step(3)
+        *_, term, trunc, _ = env.step(1)
     assert trunc and not term
 
 
@@ -332,18 +333,23 @@ def test_tile_lookup_on_edges_follows_the_grid_rounding() -> None:
     assert all(allowed[k, c] for k, c in enumerate(expected))
 
 
-def test_edge_readings_match_the_interior_observation_map() -> None:
-    """Positions on every tile edge and corner read a colour the synthesizer's
-    ``observation_boundary="interior"`` map allows for the cell the position rounds to."""
+@pytest.mark.parametrize("env_id", ["ABoCD-PointTiles-v0", "ABoCD-Tiles-v0"])
+def test_edge_readings_match_the_interior_observation_map(env_id: str) -> None:
+    """Positions on every cell edge and corner (tile edges included) read a colour the
+    synthesizer's ``observation_boundary="interior"`` map allows for the cell the position
+    rounds to."""
     from synthesis.abstract_problem import observation_map
     from synthesis.grid import UniformGrid
 
-    env = make("ABoCD-PointTiles-v0").unwrapped
+    env = make(env_id).unwrapped
     p = env.control_problem
     grid = UniformGrid(p.state_lb, p.state_ub, p.eta, p.periodic)
     h, _ = observation_map(p, grid, boundary="interior")
-    edges = [np.arange(p.state_lb[d], p.state_ub[d] + 1e-9, 0.25) for d in (0, 1)]
+    step = p.eta[0] / 2
+    edges = [np.arange(p.state_lb[d], p.state_ub[d] + 1e-9, step) for d in (0, 1)]
     pts = np.array(list(itertools.product(*edges)))
+    if grid.dim == 3:
+        pts = np.column_stack([pts, np.zeros(len(pts))])
     cells = grid.points_to_ids(pts, check=False)
     for x, c in zip(pts, cells, strict=True):
         assert h[c, env._lookup(x)], (x, c)

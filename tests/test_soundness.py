@@ -28,12 +28,25 @@ from synthesis.problem import ControlProblem, NoisyPositionSensor, TileSensor
 Array = np.ndarray
 
 
-def _sample_in_cells(grid: UniformGrid, cells: Array, k: int, rng: np.random.Generator) -> Array:
-    """``k`` points per cell, uniform in the closed cell, a quarter of them on its corners."""
+def _sample_in_cells(
+    grid: UniformGrid,
+    cells: Array,
+    k: int,
+    rng: np.random.Generator,
+    lattice: tuple[tuple[int, ...], float] = ((), 0.0),
+) -> Array:
+    """``k`` points per cell, uniform in the closed cell, a quarter of them on its corners.
+
+    In the ``lattice`` dimensions (``(dims, tolerance)``) the points stay within the tolerance
+    of the cell centre: the states the abstraction of a lattice dimension speaks about.
+    """
     c = np.repeat(grid.ids_to_points(cells), k, axis=0)
     off = rng.uniform(-0.5, 0.5, c.shape)
     corner = rng.random(len(c)) < 0.25
     off[corner] = np.where(rng.random((int(corner.sum()), grid.dim)) < 0.5, -0.5, 0.5)
+    dims, tol = lattice
+    for d in dims:
+        off[:, d] = rng.uniform(-tol, tol, len(c)) / grid.eta[d]
     return c + off * grid.eta
 
 
@@ -56,12 +69,13 @@ def _escapes(
     n_pairs: int = 400,
     per_pair: int = 8,
     substeps: int = 40,
+    lattice: tuple[tuple[int, ...], float] = ((), 0.0),
 ) -> tuple[int, int]:
     enabled = np.flatnonzero(a.code != 0)
     assert len(enabled) > 0
     pairs = rng.choice(enabled, size=min(n_pairs, len(enabled)), replace=False)
     cells, inp = np.divmod(pairs, a.n_inputs)
-    x0 = _sample_in_cells(a.state_grid, cells, per_pair, rng)
+    x0 = _sample_in_cells(a.state_grid, cells, per_pair, rng, lattice)
     pr = np.repeat(pairs, per_pair)
     u = a.inputs[np.repeat(inp, per_pair)]
     w_bound = np.asarray(disturbance, dtype=float)
@@ -151,6 +165,7 @@ def check_problem(problem: ControlProblem, seed: int = 0, n_pairs: int = 600) ->
     rng = np.random.default_rng(seed)
     pa = build_problem_abstraction(problem)
     a, g = pa.abstraction, pa.grid
+    lattice = (tuple(problem.lattice_dims), float(problem.lattice_tolerance))
     # (A2) zero escapes under the true, disturbed dynamics
     esc, n = _escapes(
         a,
@@ -161,6 +176,7 @@ def check_problem(problem: ControlProblem, seed: int = 0, n_pairs: int = 600) ->
         n_pairs=n_pairs,
         per_pair=6,
         substeps=max(40, 4 * problem.integration_steps),
+        lattice=lattice,
     )
     assert esc == 0, f"{esc} of {n} sampled trajectories escaped their successor boxes"
     # (A1) sampled start states lie in initial cells
@@ -173,7 +189,7 @@ def check_problem(problem: ControlProblem, seed: int = 0, n_pairs: int = 600) ->
     assert np.isin(g.points_to_ids(g.wrap(x0)), pa.initial).all()
     # (A3) and the predicate map, on states sampled in random cells
     cells = rng.integers(0, g.size, 1500)
-    x = _sample_in_cells(g, cells, 4, rng)
+    x = _sample_in_cells(g, cells, 4, rng, lattice)
     cell_of = np.repeat(cells, 4)
     if isinstance(problem.sensor, TileSensor):
         r = _readings(problem, x, rng)

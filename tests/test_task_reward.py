@@ -14,7 +14,7 @@ from abocd_gym.task import TaskMonitor, feasible_letters
 from synthesis.problem import Box
 
 NE, NW, SW, SE = 0, 1, 2, 3  # the point robot's diagonal moves of 0.75 m per axis
-FORWARD, TURN_LEFT = 0, 3  # unicycle
+FORWARD, LEFT_ARC, RIGHT_ARC = 0, 1, 2  # unicycle (ABoCD-Tiles-v0 inputs)
 
 
 def point_env(**kw):
@@ -154,18 +154,22 @@ def test_reset_reads_the_start_valuation() -> None:
 
 
 def test_unicycle_scripted_pickup_and_pillar() -> None:
+    """Quarter-turn arcs move the unicycle (1.5, 1.5) cells diagonally; straight moves 2.36."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        env = gym.make("ABoCD-Tiles-v0", disturbance=0.0).unwrapped
+        env = gym.make("ABoCD-Tiles-v0", disturbance=[0.0, 0.0, 0.0]).unwrapped
+    r = env.speed / env.turn_rate  # arc radius, 0.1875 m
     env.reset(options={"state": [0.75, 0.75, 0.0]})
-    steps = run(env, [TURN_LEFT, TURN_LEFT] + [FORWARD] * 5)  # face north, drive 1.25 m
+    steps = run(env, [LEFT_ARC] + [FORWARD] * 3)  # quarter turn to face north, then drive
     info = steps[-1][4]
-    assert np.allclose(info["state"], [0.75, 2.0, math.pi / 2], atol=1e-9)
+    assert np.allclose(info["state"], [0.75 + r, 0.75 + r + 3 * env.speed, math.pi / 2], atol=1e-9)
     assert info["true_props"] == ("pickup",)
+    assert [s[4]["true_props"] for s in steps[:-1]] == [(), (), ()]
     env.reset(options={"state": [0.75, 0.75, 0.0]})
-    steps = run(env, [TURN_LEFT] + [FORWARD] * 5)  # diagonal into the central pillar
-    assert [s[4]["violation"] for s in steps] == [False] * 5 + [True]
-    assert steps[-1][2] and steps[-1][4]["true_props"] == ("obstacle",)
+    steps = run(env, [LEFT_ARC, RIGHT_ARC] * 3)  # zig-zag north-east into the central pillar
+    assert [s[4]["violation"] for s in steps[:5]] == [False] * 4 + [True]
+    assert steps[4][2] and steps[4][4]["true_props"] == ("obstacle",)
+    assert np.allclose(steps[4][4]["state"][:2], [0.75 + 5 * r, 0.75 + 5 * r], atol=1e-9)
 
 
 def test_task_monitor_direct() -> None:

@@ -70,11 +70,11 @@ def test_history_of_discrete_readings_and_actions() -> None:
 
 def test_history_of_noisy_positions() -> None:
     env = ObservationHistory(make("ABoCD-NoisyPosition-v0"), length=4)
-    assert env.observation_space.shape == (4 * 2 + 4 * 5,)
+    assert env.observation_space.shape == (4 * 2 + 4 * 3,)
     obs, _ = env.reset(seed=0)
     assert np.allclose(obs[0:2], obs[6:8]) and not obs[8:].any()
     obs, *_ = env.step(2)
-    assert obs[8 + 3 * 5 + 2] == 1.0 and obs[8:].sum() == 1.0
+    assert obs[8 + 3 * 3 + 2] == 1.0 and obs[8:].sum() == 1.0
     assert obs in env.observation_space
 
 

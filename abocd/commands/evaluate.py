@@ -60,7 +60,8 @@ def load_policy(args: argparse.Namespace, env_kwargs: dict[str, Any] | None) -> 
     if path.suffix == ".json":
         from baselines.compare import load_certified
 
-        return load_certified(path, args.env_id, env_kwargs)
+        # a file from elsewhere: it must be for exactly this environment's abstraction
+        return load_certified(path, args.env_id, env_kwargs, check_digest=True)
     if path.suffix == ".zip" or (path.is_dir() and (path / "model.zip").exists()):
         from baselines.ppo import load_learned
 

@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from abocd_gym.dynamics import Dynamics, make_dynamics, simulate
+from abocd_gym.dynamics import Dynamics, make_dynamics, simulate, wrap_angle
 from abocd_gym.layout import Layout, load
 from abocd_gym.rendering import Renderer, ansi_map
 from abocd_gym.sensors import TileLookup, measure_position
@@ -29,6 +29,8 @@ ROBOT_DEFAULTS: dict[str, dict[str, Any]] = {
         "eta": [0.25, 0.25, math.pi / 4],
         "substeps": 10,
         "episode_length": 300,
+        "heading_lattice": False,
+        "inputs": ["forward", "forward_left", "forward_right", "turn_left", "turn_right"],
     },
     "point": {
         "speed": 0.75,
@@ -44,8 +46,27 @@ SENSORS = ("tiles", "noisy_position")
 DISTURBANCE_MODES = ("uniform", "extreme")
 
 
-def robot_inputs(model: str, speed: float, turn_rate: float) -> tuple[tuple[str, ...], Array]:
-    """The finite input set of ``model``: names and the (n_inputs, 2) array of constant inputs."""
+def robot_inputs(
+    model: str, speed: float, turn_rate: float, names_wanted: Sequence[str] | None = None
+) -> tuple[tuple[str, ...], Array]:
+    """The finite input set of ``model``: names and the (n_inputs, 2) array of constant inputs.
+
+    ``names_wanted`` selects (and orders) a subset of the model's named inputs.
+    """
+    names, u = _all_inputs(model, speed, turn_rate)
+    if names_wanted is None:
+        return names, u
+    pick = []
+    for name in names_wanted:
+        if name not in names:
+            raise ValueError(f"unknown input {name!r} for the {model} robot; known: {names}")
+        pick.append(names.index(name))
+    if len(set(pick)) != len(pick) or not pick:
+        raise ValueError(f"robot inputs must be distinct and non-empty, got {list(names_wanted)}")
+    return tuple(names[i] for i in pick), u[pick]
+
+
+def _all_inputs(model: str, speed: float, turn_rate: float) -> tuple[tuple[str, ...], Array]:
     if model == "unicycle":
         names = ("forward", "forward_left", "forward_right", "turn_left", "turn_right")
         u = [
@@ -80,23 +101,29 @@ class TilesEnv(gym.Env):
     ``x_dot = u + w`` is the small variant. Each step holds one input of a finite set for the
     sampling time ``tau`` and integrates with fixed-step RK4. The disturbance is drawn uniformly
     in its bound at every step (``disturbance_mode="extreme"``: each component at +-bound) and
-    held for the step.
+    held for the step. With ``heading_lattice=True`` (the default layout) the unicycle turns by
+    exact quarter turns: ``omega * tau`` is a whole number of heading cells, the heading carries
+    no disturbance (``w3 = 0``) and is kept on its lattice, and the position is disturbed.
 
     The default task is ``G !obstacle & G F pickup & G F dropoff``: never touch an obstacle or
     leave the arena, and visit pick-up and drop-off again and again.
 
     ## Action Space
 
-    ``Discrete(n_inputs)``, the synthesizer's input set in the same order. Unicycle (speed ``v``,
-    turn rate ``omega``, ``omega * tau = pi/4`` by default):
+    ``Discrete(n_inputs)``, the synthesizer's input set in the same order. The unicycle offers
+    the inputs its layout lists (``[robot] inputs``) out of:
 
-    | action | name | input (v, omega) |
-    |---|---|---|
-    | 0 | forward | (v, 0) |
-    | 1 | forward_left | (v, +omega) |
-    | 2 | forward_right | (v, -omega) |
-    | 3 | turn_left | (0, +omega) |
-    | 4 | turn_right | (0, -omega) |
+    | name | input (v, omega) |
+    |---|---|
+    | forward | (v, 0) |
+    | forward_left | (v, +omega) |
+    | forward_right | (v, -omega) |
+    | turn_left | (0, +omega) |
+    | turn_right | (0, -omega) |
+
+    ``ABoCD-Tiles-v0`` uses 0 forward, 1 forward_left, 2 forward_right with ``omega = pi/2``
+    and ``v / omega = 1.5`` cells: each arc is a quarter turn that moves the robot 1.5 cells in
+    x and in y.
 
     Point robot (speed ``s`` per axis, 0.75 m/s = 1.5 abstraction cells per step by default):
     0 north_east ``(s, s)``, 1 north_west ``(-s, s)``, 2 south_west ``(-s, -s)``, 3 south_east
@@ -150,8 +177,8 @@ class TilesEnv(gym.Env):
     gym.make("ABoCD-Tiles-v0", layout="tiles4x4", robot=None, sensor="tiles", spec=None,
              disturbance=None, disturbance_mode="uniform", epsilon=None, measurement_eta=None,
              tau=None, speed=None, turn_rate=None, eta=None, episode_length=None,
-             terminate_on_violation=True, accept_reward=1.0, violation_penalty=-1.0,
-             shaping=0.0, shaping_gamma=0.99, success_visits=2, render_mode=None)
+             heading_lattice=None, terminate_on_violation=True, accept_reward=1.0,
+             violation_penalty=-1.0, shaping=0.0, shaping_gamma=0.99, success_visits=2, render_mode=None)
     ```
 
     ``layout``: a TOML file path, a built-in layout name or a :class:`Layout`. ``None`` for any
@@ -189,6 +216,7 @@ class TilesEnv(gym.Env):
         shaping_gamma: float = 0.99,
         success_visits: int = 2,
         substeps: int | None = None,
+        heading_lattice: bool | None = None,
         render_mode: str | None = None,
     ) -> None:
         self.layout: Layout = load(layout if layout is not None else "tiles4x4")
@@ -239,7 +267,20 @@ class TilesEnv(gym.Env):
         self.terminate_on_violation = bool(terminate_on_violation)
         self.success_visits = int(success_visits)
 
-        self.input_names, self.inputs = robot_inputs(model, self.speed, self.turn_rate)
+        self.input_names, self.inputs = robot_inputs(
+            model, self.speed, self.turn_rate, base.get("inputs")
+        )
+        lattice = pick("heading_lattice", heading_lattice) if model == "unicycle" else False
+        self.heading_lattice = bool(lattice)
+        if self.heading_lattice:
+            turn = self.turn_rate * self.tau / self.eta[2]
+            if self.disturbance[2] != 0:
+                raise ValueError("heading_lattice needs a heading disturbance bound of 0")
+            if abs(turn - round(turn)) > 1e-9:
+                raise ValueError(
+                    f"heading_lattice needs turn_rate * tau ({self.turn_rate * self.tau}) to be a "
+                    f"whole number of heading cells (eta[2] = {self.eta[2]})"
+                )
         self.action_space = spaces.Discrete(len(self.inputs))
 
         arena = self.layout.arena
@@ -323,6 +364,7 @@ class TilesEnv(gym.Env):
             start=self.start_box,
             formula=self.formula,
             periodic=self.dynamics.periodic,
+            lattice_dims=(2,) if self.heading_lattice else (),
             outside="obstacle",
             position_dims=(0, 1),
             extra={
@@ -366,6 +408,9 @@ class TilesEnv(gym.Env):
         a = self._check_action(action)
         w = self._draw_disturbance()
         self.state = simulate(self.dynamics, self.state, self.inputs[a], w, self.tau, self.substeps)
+        if self.heading_lattice:  # quarter turns are exact: keep the heading on its lattice
+            e = self.eta[2]
+            self.state[2] = wrap_angle(float(np.round(self.state[2] / e) * e))
         t = self.task.step(self.automaton_state, self.state)
         self.steps += 1
         self.automaton_state = t.state
