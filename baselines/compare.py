@@ -97,7 +97,7 @@ BUDGETS: dict[str, Budget] = {
         episodes=200,
         synthesis_timeout_s=3600.0,
         policies=POLICIES,
-        description="hours on 2 CPU cores (scripts/bench_compare.py)",
+        description="about 2-3 hours per environment on 2 CPU cores (scripts/bench_compare.py)",
     ),
 }
 
@@ -114,7 +114,13 @@ def get_budget(name: str, **overrides: Any) -> Budget:
         for p in fields["policies"]:
             if p not in POLICIES:
                 raise ValueError(f"unknown PPO policy {p!r}; known: {', '.join(POLICIES)}")
-    return replace(BUDGETS[name], **fields)
+    b = replace(BUDGETS[name], **fields)
+    if b.timesteps < 1 or b.episodes < 1 or not b.seeds or b.synthesis_timeout_s <= 0:
+        raise ValueError(
+            f"budget {name!r} with overrides {fields}: timesteps and episodes must be >= 1, "
+            "seeds non-empty and the synthesis limit positive"
+        )
+    return b
 
 
 # --- the certified controller ------------------------------------------------------------------
@@ -181,8 +187,12 @@ def _failure_reason(code: int | None, report: dict[str, Any], stderr: str) -> st
         return "the synthesized controller failed the certificate check"
     if report and report.get("realizable") is None and "engine_report" in report:
         er = report.get("engine_report") or {}
-        why = er.get("reason") or er.get("status") or "bound or timeout reached"
-        return f"the synthesis engine gave up ({why})"
+        why = er.get("reason") or er.get("stop") or er.get("status") or "bound or timeout"
+        enc = er.get("encoding") or []
+        if enc and isinstance(enc[-1], dict) and "n" in enc[-1]:
+            why += f" while trying {enc[-1]['n']} memory states"
+        secs = report.get("seconds")
+        return f"the synthesis engine gave up ({why}" + (f", {secs:.0f} s)" if secs else ")")
     tail = stderr.strip().splitlines()[-1:] or ["no output"]
     return f"synthesis failed (exit {code}): {tail[0][:200]}"
 

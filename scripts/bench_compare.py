@@ -9,7 +9,8 @@ Each environment gets its own ``abocd compare`` run in ``OUT/<env id>/`` (cached
 interrupted study resumes where it stopped). The combined Markdown table goes to
 ``OUT/table.md``; with ``--update-docs`` it replaces the block between the markers
 ``<!-- bench:table:begin -->`` and ``<!-- bench:table:end -->`` of ``docs/comparison.md``,
-and the trajectory picture of the first environment is copied to ``docs/img/``.
+and the trajectory pictures are copied to ``docs/img/`` (``comparison_trajectories.png``: the
+first environment with a certified controller).
 """
 
 from __future__ import annotations
@@ -62,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
                             episodes=budget.episodes,
                             synthesis_timeout_s=budget.synthesis_timeout_s,
                             policies=(*budget.policies, "privileged"))
-    sections, first_picture = [], None
+    sections: list[str] = []
+    pictures: list[tuple[str, Path, bool]] = []
     t0 = time.perf_counter()
     for env_id in envs:
         out = args.out / env_id
@@ -77,8 +79,9 @@ def main(argv: list[str] | None = None) -> int:
             f"t-interval over {len(s['seeds'])} training seeds in brackets, "
             f"{s['timesteps']:,} PPO steps per seed.\n\n{markdown_table(result)}\n{notes}\n"
         )
-        if first_picture is None and result["plots"]:
-            first_picture = out / result["plots"]["trajectories"]
+        if result["plots"]:
+            pictures.append((env_id, out / result["plots"]["trajectories"],
+                             result["policies"].get("certified", {}).get("available", False)))
     table = "\n".join(sections)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "table.md").write_text(table)
@@ -94,11 +97,15 @@ def main(argv: list[str] | None = None) -> int:
         head, rest = text.split(BEGIN, 1)
         _, tail = rest.split(END, 1)
         doc.write_text(f"{head}{BEGIN}\n{table}\n{END}{tail}")
-        if first_picture is not None and first_picture.exists():
-            img = ROOT / "docs" / "img"
-            img.mkdir(exist_ok=True)
-            shutil.copy(first_picture, img / "comparison_trajectories.png")
-            lc = first_picture.with_name("learning_curves.png")
+        img = ROOT / "docs" / "img"
+        img.mkdir(exist_ok=True)
+        for env_id, pic, _ in pictures:
+            shutil.copy(pic, img / f"comparison_trajectories_{env_id}.png")
+        # the picture the docs show: the first environment with a certified controller
+        chosen = next((p for p in pictures if p[2]), pictures[0] if pictures else None)
+        if chosen is not None:
+            shutil.copy(chosen[1], img / "comparison_trajectories.png")
+            lc = chosen[1].with_name("learning_curves.png")
             if lc.exists():
                 shutil.copy(lc, img / "comparison_learning_curves.png")
         print(f"updated {doc}")

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES = ROOT.parent / "shared" / "benchmarks" / "ltl_synthesis_cases.json"
+CASES = ROOT / "benchmarks" / "ltl_synthesis_cases.json"
 KEYS = (
     "realizable",
     "route",
@@ -56,7 +56,7 @@ def _full_observation_wins(system, formula: str) -> tuple[int, bool]:
     return int(w.sum()), bool(w[np.asarray(system.initial)].all())
 
 
-def bench_env(env_id: str, layout: str | None, eta, boundary: str, timeout: float) -> dict:
+def bench_env(env_id: str, layout: str | None, eta, boundary: str | None, timeout: float) -> dict:
     import gymnasium as gym
 
     import abocd_gym  # noqa: F401
@@ -75,7 +75,7 @@ def bench_env(env_id: str, layout: str | None, eta, boundary: str, timeout: floa
         "env": env_id,
         "layout": layout or "default",
         "eta": list(system.meta.get("eta", prob.eta)),
-        "observation_boundary": boundary,
+        "observation_boundary": system.meta.get("observation_boundary", boundary),
         "formula": prob.formula,
         "cells": int(system.n_states),
         "inputs": int(system.n_inputs),
@@ -167,16 +167,24 @@ def main() -> int:
     ap.add_argument("--env", default="ABoCD-Tiles-v0")
     ap.add_argument("--layout", default=None, help="layout TOML (default: the env's)")
     ap.add_argument("--eta", default=None, help="comma-separated abstraction resolution")
-    ap.add_argument("--boundary", default="closed", choices=("closed", "interior"))
+    ap.add_argument("--boundary", default="problem",
+                    choices=("problem", "closed", "interior", "both"),
+                    help="observation map of the abstraction (problem: the problem's own "
+                    "convention; both: one run with closed, one with interior)")
     ap.add_argument("--timeout", type=float, default=60.0)
     ap.add_argument("--out", default=str(ROOT / "docs" / "img" / "knowledge_bench.json"))
     args = ap.parse_args()
     eta = tuple(float(v) for v in args.eta.split(",")) if args.eta else None
     result: dict[str, object] = {}
     if args.only in (None, "tiles"):
-        r = bench_env(args.env, args.layout, eta, args.boundary, args.timeout)
-        print(json.dumps(r, indent=1), flush=True)
-        result["env"] = r
+        bounds = {"both": ("closed", "interior"), "problem": (None,)}.get(
+            args.boundary, (args.boundary,)
+        )
+        result["env"] = []
+        for b in bounds:
+            r = bench_env(args.env, args.layout, eta, b, args.timeout)
+            print(json.dumps(r, indent=1), flush=True)
+            result["env"].append(r)
     if args.only in (None, "heading"):
         result["heading"] = bench_heading(args.timeout)
     if args.only in (None, "ltl"):

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from synthesis.ltlsynt import ltlsynt
 
-DEFAULT_CASES = Path(__file__).resolve().parents[2] / "shared/benchmarks/ltl_synthesis_cases.json"
+DEFAULT_CASES = Path(__file__).resolve().parents[1] / "benchmarks" / "ltl_synthesis_cases.json"
 
 
 def verdict(v: bool | None) -> str:

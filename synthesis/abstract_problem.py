@@ -375,12 +375,15 @@ def build_problem_abstraction(
     *,
     progress: bool = False,
     chunk_pairs: int = 8192,
-    observation_boundary: str = "closed",
+    observation_boundary: str | None = None,
 ) -> ProblemAbstraction:
     """Grid, box-form transition relation, observation and predicate maps, initial cells.
 
-    ``observation_boundary``: see :func:`observation_map`.
+    ``observation_boundary``: see :func:`observation_map`; ``None`` takes the problem's own
+    ``extra["observation_boundary"]`` (the convention its sensor follows), else ``"closed"``.
     """
+    if observation_boundary is None:
+        observation_boundary = str(problem.extra.get("observation_boundary", "closed"))
     t_wall = time.perf_counter()
     t_cpu = time.process_time()
     grid = problem_grid(problem, eta)
@@ -435,7 +438,7 @@ def abstract_problem(
     eta: float | tuple[float, ...] | None = None,
     *,
     progress: bool = False,
-    observation_boundary: str = "closed",
+    observation_boundary: str | None = None,
 ) -> FiniteSystem:
     """The finite abstract system ``S^`` (with ``H^`` and the predicate map) of ``problem``."""
     pa = build_problem_abstraction(

@@ -31,11 +31,23 @@ is at most ``|R_S| * n``, ``R_S`` the targets of rejecting transitions in ``S`` 
 transitions with the same target pair would close such a cycle). Ranks in ``0..|R_S| * n``,
 i.e. ``bit_length(|R_S| * n)`` bits, therefore never miss an ``n``-state solution.
 
-Size: with ``P`` live automaton states, ``Y_q`` observations possible in ``q``, ``c`` cubes
-per target and ``d`` targets per (state, observation), the transition clauses number about
-``n^2 * sum_q |Y_q| * d * c``, each ranked pair of states adds ``n^2`` comparators of
-``O(w)`` clauses, ``w`` the rank width: quadratic in ``n``, linear in the automaton (which is
-exponential in the formula).
+Compaction: transitions that need no rank go through arrival variables ``arr[z, y, q']``
+(``lam(q, z) & out in cube -> arr``, ``arr & tau(z, y, z') -> lam(q', z')``), so their cost
+is ``n * (sources) + n^2 * (distinct (y, q'))`` instead of ``n^2 * (sources x targets)``.
+
+Search: ``n`` grows by one per bound on one incremental solver (new clauses mention the new
+model state only; the at-least-one successor clauses of bound ``n`` carry an activation
+literal assumed false only for that bound; the rank width is sized for ``max_states``).
+Model states are kept in breadth-first order (symmetry breaking, :meth:`Encoding._bfs_order`).
+
+Size: with ``A`` distinct arrivals ``(y, q')``, ``T`` ranked state pairs ``(q, q', rej)``
+inside components and ``w`` the rank width, bound ``n`` has about
+``n * (transition cubes) + n^2 * (A + T * (3 w + 1))`` clauses: quadratic in ``n``, linear in
+the automaton (whose size is exponential in the formula) and, for Def. 3, in the product of
+the system and the automaton.
+
+Timeouts interrupt the solver (``Solver.interrupt``), which pysat supports for the Glucose
+and MiniSat families but not for CaDiCaL: hence the default ``glucose42``.
 """
 
 from __future__ import annotations

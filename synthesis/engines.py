@@ -15,7 +15,7 @@ ENGINES: dict[str, str] = {
     "sat": "synthesis.bounded:solve",
     "knowledge": "synthesis.knowledge:solve",
 }
-DEFAULT_ENGINE = "sat"
+DEFAULT_ENGINE = "knowledge"  # fastest on every environment of the suite (README, engines)
 
 
 def get_engine(name: str) -> Callable[..., SynthesisResult]:

@@ -588,7 +588,7 @@ class KnowledgeGame:
     set ``O`` (sorted int arrays of pairs ``cell * |D| + q``).
     """
 
-    def __init__(self, product: _Product, *, frontier_weight: int = 4) -> None:
+    def __init__(self, product: _Product, *, frontier_weight: int = 64) -> None:
         self.pr = product
         self.frontier_weight = frontier_weight
         self.index: dict[bytes, int] = {}
@@ -943,7 +943,7 @@ def run_knowledge_game(
     deadline: float | None = None,
     progress: bool = False,
     max_positions: int | None = None,
-    frontier_weight: int = 4,
+    frontier_weight: int = 64,
     batch_fraction: float = 0.25,
     minimize: bool = True,
     fill: bool = False,
@@ -994,7 +994,7 @@ def solve(
     timeout: float | None = None,
     progress: bool = False,
     max_positions: int | None = None,
-    frontier_weight: int = 4,
+    frontier_weight: int = 64,
     batch_fraction: float = 0.25,
     minimize: bool = True,
     fill: bool = False,

@@ -92,6 +92,11 @@ def environment_game(
     return _game(aut, len(outs), len(ins), False, "environment"), aut.n_states
 
 
+LTL_ENGINES = ("sat", "knowledge")
+"""``sat``: bounded synthesis of both the system and the dual environment; ``knowledge``: the
+exact game engine (deterministic Buchi breakpoint game, else a deterministic parity game)."""
+
+
 def ltlsynt(
     formula: str,
     ins: Sequence[str],
@@ -111,9 +116,15 @@ def ltlsynt(
     the environment's Moore machine size) or ``None`` (timeout or ``max_states`` on both
     sides). The report has the per-``n`` encoding figures of both sides.
     """
-    if engine != "sat":
-        raise ValueError(f"unknown LTL synthesis engine {engine!r}; known: sat")
+    if engine not in LTL_ENGINES:
+        raise ValueError(
+            f"unknown LTL synthesis engine {engine!r}; known: {', '.join(LTL_ENGINES)}"
+        )
     check_partition(formula, ins, outs)
+    if engine == "knowledge":
+        from synthesis.knowledge import ltlsynt_knowledge
+
+        return ltlsynt_knowledge(formula, list(ins), list(outs), timeout=timeout)
     t0 = time.perf_counter()
     deadline = None if timeout is None else t0 + timeout
     sys_game, sys_q = system_game(formula, ins, outs)

@@ -21,7 +21,7 @@ from synthesis.knowledge import (
 )
 from synthesis.mealy import MealyMachine
 
-CASES = Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "ltl_synthesis_cases.json"
+CASES = Path(__file__).resolve().parents[1] / "benchmarks" / "ltl_synthesis_cases.json"
 
 REPORT_KEYS = (
     "realizable",

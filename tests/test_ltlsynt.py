@@ -13,7 +13,7 @@ from synthesis.ltl import FormulaError, evaluate_lasso
 from synthesis.ltlsynt import ltlsynt
 
 CASES_FILE = (
-    Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "ltl_synthesis_cases.json"
+    Path(__file__).resolve().parents[1] / "benchmarks" / "ltl_synthesis_cases.json"
 )
 CASES = json.loads(CASES_FILE.read_text()) if CASES_FILE.is_file() else []
 
@@ -153,6 +153,17 @@ def test_cli(capsys):
     assert "unknown proposition" in err and "'k'" in err
     assert cli_main(["ltlsynt", "--formula", "G(o <->", "--ins", "i", "--outs", "o"]) == 2
     assert "cannot parse" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("case", CASES[::4], ids=[c["name"] for c in CASES[::4]])
+def test_engines_agree_through_the_cli(case, capsys):
+    """``--engine knowledge`` (the exact game) and ``--engine sat`` give the recorded verdict."""
+    expected = "REALIZABLE" if case["realizable"] else "UNREALIZABLE"
+    for engine in ("knowledge", "sat"):
+        argv = ["ltlsynt", "--formula", case["formula"], "--ins", ",".join(case["inputs"]),
+                "--outs", ",".join(case["outputs"]), "--engine", engine]
+        assert cli_main(argv) == 0
+        assert capsys.readouterr().out.strip() == expected
 
 
 def test_cli_unknown_and_report(tmp_path, capsys):

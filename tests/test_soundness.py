@@ -34,16 +34,20 @@ def _sample_in_cells(
     k: int,
     rng: np.random.Generator,
     lattice: tuple[tuple[int, ...], float] = ((), 0.0),
+    half_open: bool = False,
 ) -> Array:
     """``k`` points per cell, uniform in the closed cell, a quarter of them on its corners.
 
     In the ``lattice`` dimensions (``(dims, tolerance)``) the points stay within the tolerance
     of the cell centre: the states the abstraction of a lattice dimension speaks about.
+    ``half_open``: cells are ``[lo, hi)`` (the ``"interior"`` observation convention, where a
+    point on an upper edge belongs to the next cell), so only lower corners are sampled.
     """
     c = np.repeat(grid.ids_to_points(cells), k, axis=0)
     off = rng.uniform(-0.5, 0.5, c.shape)
     corner = rng.random(len(c)) < 0.25
-    off[corner] = np.where(rng.random((int(corner.sum()), grid.dim)) < 0.5, -0.5, 0.5)
+    upper = -0.5 if half_open else 0.5
+    off[corner] = np.where(rng.random((int(corner.sum()), grid.dim)) < 0.5, -0.5, upper)
     dims, tol = lattice
     for d in dims:
         off[:, d] = rng.uniform(-tol, tol, len(c)) / grid.eta[d]
@@ -189,7 +193,8 @@ def check_problem(problem: ControlProblem, seed: int = 0, n_pairs: int = 600) ->
     assert np.isin(g.points_to_ids(g.wrap(x0)), pa.initial).all()
     # (A3) and the predicate map, on states sampled in random cells
     cells = rng.integers(0, g.size, 1500)
-    x = _sample_in_cells(g, cells, 4, rng, lattice)
+    half_open = pa.meta["observation_boundary"] == "interior"
+    x = _sample_in_cells(g, cells, 4, rng, lattice, half_open)
     cell_of = np.repeat(cells, 4)
     if isinstance(problem.sensor, TileSensor):
         r = _readings(problem, x, rng)

@@ -33,7 +33,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--formula", "-f", required=True, metavar="F", help="LTL formula (Spot syntax)")
     p.add_argument("--ins", default="", metavar="A,B", help="input propositions (environment)")
     p.add_argument("--outs", default="", metavar="C", help="output propositions (system)")
-    p.add_argument("--engine", default="sat", help="synthesis engine (only 'sat')")
+    p.add_argument(
+        "--engine", default="sat", choices=("sat", "knowledge"),
+        help="'sat': bounded synthesis (system and dual environment); 'knowledge': exact game",
+    )
     p.add_argument("--timeout", type=float, default=None, metavar="S", help="time limit (s)")
     p.add_argument("--max-states", type=int, default=64, metavar="N", help="largest model size")
     p.add_argument("--report", metavar="REPORT.json", help="write the engine's report here")
@@ -46,8 +49,6 @@ def main(args: argparse.Namespace) -> int:
 
     ins, outs = _names(args.ins), _names(args.outs)
     try:
-        if args.engine != "sat":
-            raise ValueError(f"unknown LTL synthesis engine {args.engine!r}; known: sat")
         if args.max_states < 1:
             raise ValueError("--max-states must be at least 1")
         if args.timeout is not None and args.timeout <= 0:

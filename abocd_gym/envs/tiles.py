@@ -178,7 +178,8 @@ class TilesEnv(gym.Env):
              disturbance=None, disturbance_mode="uniform", epsilon=None, measurement_eta=None,
              tau=None, speed=None, turn_rate=None, eta=None, episode_length=None,
              heading_lattice=None, terminate_on_violation=True, accept_reward=1.0,
-             violation_penalty=-1.0, shaping=0.0, shaping_gamma=0.99, success_visits=2, render_mode=None)
+             violation_penalty=-1.0, shaping=0.0, shaping_gamma=0.99, success_visits=2,
+             render_mode=None)
     ```
 
     ``layout``: a TOML file path, a built-in layout name or a :class:`Layout`. ``None`` for any
