@@ -43,7 +43,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="extra keyword arguments for gymnasium.make, as a JSON object",
     )
     p.add_argument(
-        "--engine", default=None, help="synthesis engine: sat (bounded synthesis) or knowledge"
+        "--engine",
+        default=None,
+        help="synthesis engine: knowledge (the default: knowledge-breakpoint game) or sat "
+        "(bounded synthesis)",
     )
     p.add_argument(
         "--timeout", type=float, default=None, metavar="S", help="synthesis time limit (s)"
