@@ -113,41 +113,26 @@ def evaluate_lasso_positions(
     succ[-1] = len(prefix)
     memo: dict[str, np.ndarray] = {}
 
-    def until_lfp(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        # least fixpoint of Z = b | (a & X Z)
-        z = np.zeros(n, dtype=bool)
+    def fixpoint(step, least: bool) -> np.ndarray:
+        # iterate Z = step(Z[succ]) from all-false (least) or all-true (greatest) to a fixpoint
+        z = np.full(n, not least, dtype=bool)
         while True:
-            nz = b | (a & z[succ])
+            nz = step(z[succ])
             if np.array_equal(nz, z):
                 return z
             z = nz
+
+    def until_lfp(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return fixpoint(lambda nxt: b | (a & nxt), least=True)  # Z = b | (a & X Z)
 
     def release_gfp(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        # greatest fixpoint of Z = b & (a | X Z)
-        z = np.ones(n, dtype=bool)
-        while True:
-            nz = b & (a | z[succ])
-            if np.array_equal(nz, z):
-                return z
-            z = nz
+        return fixpoint(lambda nxt: b & (a | nxt), least=False)  # Z = b & (a | X Z)
 
     def weak_until_gfp(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        # greatest fixpoint of Z = b | (a & X Z)
-        z = np.ones(n, dtype=bool)
-        while True:
-            nz = b | (a & z[succ])
-            if np.array_equal(nz, z):
-                return z
-            z = nz
+        return fixpoint(lambda nxt: b | (a & nxt), least=False)  # Z = b | (a & X Z)
 
     def strong_release_lfp(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        # least fixpoint of Z = b & (a | X Z)
-        z = np.zeros(n, dtype=bool)
-        while True:
-            nz = b & (a | z[succ])
-            if np.array_equal(nz, z):
-                return z
-            z = nz
+        return fixpoint(lambda nxt: b & (a | nxt), least=True)  # Z = b & (a | X Z)
 
     def ev(g: spot.formula) -> np.ndarray:
         key = str(g)
