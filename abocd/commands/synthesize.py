@@ -79,16 +79,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def parse_env_kwargs(text: str) -> dict[str, Any]:
-    """``--env-kwargs``: a JSON object."""
-    import json
+    """``--env-kwargs`` as an argparse ``type``: a JSON object (see ``train_ppo``'s parser)."""
+    from abocd.commands.train_ppo import parse_env_kwargs as parse
 
     try:
-        obj = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"--env-kwargs is not JSON: {exc}") from None
-    if not isinstance(obj, dict):
-        raise argparse.ArgumentTypeError("--env-kwargs must be a JSON object")
-    return obj
+        value = parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    if value is None:
+        raise argparse.ArgumentTypeError("--env-kwargs is empty; give a JSON object")
+    return value
 
 
 def console(quiet: bool = False) -> Any:
