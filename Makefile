@@ -8,7 +8,8 @@ STAMP := $(VENV)/.installed
 
 venv: $(STAMP)
 
-$(STAMP): pyproject.toml constraints.txt
+# setup.py builds the two C extensions (synthesis/_kernels.c, synthesis/_scots_vehicle.c) in place
+$(STAMP): pyproject.toml constraints.txt setup.py synthesis/_kernels.c synthesis/_scots_vehicle.c
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -c constraints.txt torch==2.13.0
@@ -26,4 +27,4 @@ bench: $(STAMP)
 	$(BIN)/python scripts/bench_abstraction.py --example scots-vehicle
 
 clean:
-	rm -rf $(VENV) runs .pytest_cache
+	rm -rf $(VENV) runs .pytest_cache build synthesis/*.so

@@ -5,8 +5,10 @@
 
 Every measurement runs in a fresh subprocess so that its peak RSS (``ru_maxrss``) is its own.
 CPU time is ``time.process_time`` around the abstraction call. The vehicle example is run on the
-general path (every (cell, input) pair integrated) and on the translation-invariance path; the
-two results are compared array by array (their digests).
+general path (every (cell, input) pair integrated) with two right-hand sides, the compiled one
+(``synthesis/_scots_vehicle.c`` around numpy's ``tan``) and the pure numpy one, and on the
+translation-invariance path; the results are compared array by array (their digests).
+``--plain-rhs`` adds SCOTS's own cos/sin formula in numpy.
 """
 
 from __future__ import annotations
@@ -62,9 +64,10 @@ def _digest(*arrays: object) -> str:
 def worker_vehicle(path: str, rhs: str) -> dict:
     import numpy as np
 
-    from synthesis.abstraction import abstract, vehicle_example
+    from synthesis import integrate, scots_vehicle
+    from synthesis.abstraction import abstract
 
-    ex = vehicle_example(fast=(rhs == "fast"))
+    ex = scots_vehicle.vehicle_example(rhs=rhs)
     rss0 = _peak_rss_mib()
     t_cpu = time.process_time()
     t_wall = time.perf_counter()
@@ -100,6 +103,8 @@ def worker_vehicle(path: str, rhs: str) -> dict:
         "relation_mib": round(a.nbytes / 2**20, 2),
         "bytes_per_transition": round(a.nbytes / max(1, a.n_transitions), 4),
         "digest": _digest(en, np.where(en, a.lo, 0), a.extents[a.code]),
+        "compiled_kernels": integrate.COMPILED,
+        "compiled_rhs": rhs == "compiled" and scots_vehicle.COMPILED,
     }
 
 
@@ -164,19 +169,19 @@ def _spawn(args: list[str]) -> dict:
 
 def _print_vehicle(rows: list[dict]) -> None:
     print("SCOTS v0.2 vehicle example (51 x 51 x 35 cells, 7 x 7 inputs), this API vs SCOTS")
-    head = f"{'':26s}{'transitions':>13s}{'integrations':>14s}{'CPU s':>8s}{'wall s':>8s}"
+    head = f"{'':30s}{'transitions':>13s}{'integrations':>14s}{'CPU s':>8s}{'wall s':>8s}"
     head += f"{'peak MiB':>10s}  post sizes"
     print(head)
     sizes = " ".join(f"{k}:{v}" for k, v in SCOTS["post_sizes"].items())
     print(
-        f"{'SCOTS v0.2 (C++, -O3)':26s}{SCOTS['transitions']:>13,d}{SCOTS['integrations']:>14,d}"
+        f"{'SCOTS v0.2 (C++, -O3)':30s}{SCOTS['transitions']:>13,d}{SCOTS['integrations']:>14,d}"
         f"{SCOTS['cpu_seconds']:>8.2f}{'':>8s}{SCOTS['peak_rss_mib']:>10.0f}  {sizes}"
     )
     for r in rows:
         label = f"{r['path']} ({r['rhs']} rhs)"
         sizes = " ".join(f"{k}:{v}" for k, v in r["post_sizes"].items())
         print(
-            f"{label:26s}{r['transitions']:>13,d}{r['integrations']:>14,d}{r['cpu_seconds']:>8.2f}"
+            f"{label:30s}{r['transitions']:>13,d}{r['integrations']:>14,d}{r['cpu_seconds']:>8.2f}"
             f"{r['wall_seconds']:>8.2f}{r['peak_rss_mib']:>10.1f}  {sizes}"
         )
     for r in rows:
@@ -218,9 +223,9 @@ def main(argv: list[str] | None = None) -> int:
     report: dict[str, object] = {}
     for ex in examples:
         if ex == "scots-vehicle":
-            runs = [("general", "fast"), ("translation", "fast")]
+            runs = [("general", "compiled"), ("general", "numpy"), ("translation", "compiled")]
             if args.plain_rhs:
-                runs.insert(1, ("general", "plain"))
+                runs.insert(2, ("general", "plain"))
             rows = []
             for path, rhs in runs:
                 best = None

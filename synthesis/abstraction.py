@@ -24,6 +24,11 @@ import numpy as np
 
 from synthesis.grid import UniformGrid, smallest_uint
 
+try:  # compiled box arithmetic (setup.py); _boxes_numpy computes the same arrays
+    from synthesis import _kernels
+except ImportError:  # pragma: no cover - depends on the build
+    _kernels = None
+
 if TYPE_CHECKING:
     from synthesis.finite_system import FiniteSystem
 
@@ -211,11 +216,11 @@ class _ExtentCodes:
         self.mult = np.concatenate([[1], np.cumprod(self.base)[:-1]]).astype(np.int64)
         space = int(np.prod(self.base.astype(object)))
         self.table = np.zeros(space, dtype=np.int32) if space <= _TABLE_LIMIT else None
-        self.keys: dict[int, int] = {}
+        self.keys: dict[int, int] = {0: 0}  # key 0: the zero extent of a disabled pair
         self.extents: list[Array] = [np.zeros(grid.dim, dtype=np.int64)]
 
     def encode(self, ext: Array) -> Array:
-        """Codes of the extents ``ext`` (dim, N)."""
+        """Codes of the extents ``ext`` (dim, N); an all-zero extent (disabled) gets code 0."""
         key = ext[0] * self.mult[0]
         for d in range(1, len(self.mult)):
             key += ext[d] * self.mult[d]
@@ -225,6 +230,7 @@ class _ExtentCodes:
             new = codes == 0
             if not new.any():
                 return codes
+            new &= key != 0
             for kk in np.unique(key[new]):
                 self._add(int(kk), ext[np.flatnonzero(key == kk)[0]])
             return self.table[key]
@@ -256,63 +262,104 @@ def _input_points(input_grid: UniformGrid | Array) -> Array:
     return u
 
 
-def _boxes(
-    grid: UniformGrid, xp: Array, rp: Array, z: Array, dom_lo: Array, dom_hi: Array
-) -> tuple[Array, Array, Array]:
-    """SCOTS's box arithmetic on post centres and radii, one dimension at a time.
+_BOX_LIMIT = 2.0**52  # a floor beyond this in a periodic dimension: the box wraps fully
 
-    Returns ``ok`` (bool, in domain and finite), ``lo`` (dim, N) int64 lower corners and the
-    extent keys' ingredients ``ext`` (dim, N) int64; rows with ``ok`` false hold garbage.
+
+def _box_params(grid: UniformGrid, z: Array, dom_lo: Array, dom_hi: Array) -> Array:
+    """The (8, dim) parameter rows of the box arithmetic: z, first, eta/2, eta, domain bounds,
+    periodic flag, number of cells."""
+    return np.ascontiguousarray(
+        np.stack(
+            [
+                z,
+                grid.first,
+                grid.eta / 2,
+                grid.eta,
+                dom_lo,
+                dom_hi,
+                grid.period_mask.astype(float),
+                grid.n.astype(float),
+            ]
+        ),
+        dtype=np.float64,
+    )
+
+
+def _boxes(
+    xp: Array, rp: Array, params: Array, *, compiled: bool | None = None
+) -> tuple[Array, Array, Array]:
+    """SCOTS's box arithmetic on post centres ``xp`` and radii ``rp`` (both (dim, N) C-contiguous).
+
+    Per dimension ``left = x - r - z`` and ``right = x + r + z``; the row is out of domain when
+    ``left <= dom_lo`` or ``right >= dom_hi`` (non-periodic) or either is not finite (periodic).
+    Otherwise ``lo = floor((left - first + eta/2) / eta)`` and ``ext = floor(right ...) - lo + 1``;
+    in a periodic dimension ``lo`` is taken modulo ``n`` and a box of ``n`` or more cells becomes
+    the whole circle. Returns ``ok`` (N,) bool, ``lo`` and ``ext`` (dim, N) int64, zero where
+    ``ok`` is false. The compiled loop (``synthesis/_kernels.c``) and the numpy one give the same
+    arrays. A box empty in some dimension (a negative radius) raises :class:`AbstractionError`.
     """
-    n_rows = len(xp)
-    ok = np.ones(n_rows, dtype=bool)
-    lo = np.empty((grid.dim, n_rows), dtype=np.int64)
-    ext = np.empty((grid.dim, n_rows), dtype=np.int64)
-    left = np.empty(n_rows)
-    right = np.empty(n_rows)
-    tmp = np.empty(n_rows, dtype=bool)
-    for d in range(grid.dim):
-        half = grid.eta[d] / 2
-        x_d = xp[:, d]
-        r_d = rp[:, d]
-        np.subtract(x_d, r_d, out=left)
-        left -= z[d]
-        np.add(x_d, r_d, out=right)
-        right += z[d]
-        if grid.period_mask[d]:
-            np.isfinite(left, out=tmp)
-            ok &= tmp
-            np.isfinite(right, out=tmp)
-            ok &= tmp
+    if compiled is None:
+        compiled = _kernels is not None
+    dim, rows = xp.shape
+    ok = np.empty(rows, dtype=bool)
+    lo = np.empty((dim, rows), dtype=np.int64)
+    ext = np.empty((dim, rows), dtype=np.int64)
+    if compiled:
+        if _kernels is None:
+            raise RuntimeError("synthesis._kernels is not built (run pip install -e .)")
+        empty = _kernels.boxes(xp, rp, params, ok, lo, ext)
+    else:
+        empty = _boxes_numpy(xp, rp, params, ok, lo, ext)
+    if empty:
+        raise AbstractionError(
+            f"radius_post returned a negative radius: {empty} successor boxes are empty"
+        )
+    return ok, lo, ext
+
+
+def _boxes_numpy(xp: Array, rp: Array, prm: Array, ok: Array, lo: Array, ext: Array) -> int:
+    dim, rows = xp.shape
+    ok[:] = True
+    left = np.empty(rows)
+    right = np.empty(rows)
+    for d in range(dim):
+        z, first, half, eta, dlo, dhi, periodic, n = prm[:, d]
+        np.subtract(xp[d], rp[d], out=left)
+        left -= z
+        np.add(xp[d], rp[d], out=right)
+        right += z
+        if periodic:
+            ok &= np.isfinite(left) & np.isfinite(right)
         else:
-            # NaN compares false: catch it with the negated comparisons
-            np.greater(left, dom_lo[d], out=tmp)
-            ok &= tmp
-            np.less(right, dom_hi[d], out=tmp)
-            ok &= tmp
-        left -= grid.first[d]
+            ok &= (left > dlo) & (right < dhi)  # NaN compares false
+        left[~ok] = 0.0
+        right[~ok] = 0.0
+        left -= first
         left += half
-        left /= grid.eta[d]
-        right -= grid.first[d]
+        left /= eta
+        right -= first
         right += half
-        right /= grid.eta[d]
-        if not ok.all():
-            left[~ok] = 0.0
-            right[~ok] = 0.0
+        right /= eta
         np.floor(left, out=left)
         np.floor(right, out=right)
+        if periodic:
+            nd = int(n)
+            huge = (left < -_BOX_LIMIT) | (right > _BOX_LIMIT)
+            left[huge] = 0.0
+            right[huge] = nd
         lo[d] = left
         ext[d] = right
         ext[d] -= lo[d]
         ext[d] += 1
-        if grid.period_mask[d]:
-            n = int(grid.n[d])
-            full = ext[d] >= n
-            lo[d] %= n
-            if full.any():
-                lo[d][full] = 0
-                ext[d][full] = n
-    return ok, lo, ext
+        if periodic:
+            full = ext[d] >= nd
+            lo[d] %= nd
+            lo[d][full] = 0
+            ext[d][full] = nd
+    bad = ~ok
+    lo[:, bad] = 0
+    ext[:, bad] = 0
+    return int(np.count_nonzero(ok & (ext < 1).any(axis=0)))
 
 
 def detect_translation_invariance(
@@ -436,6 +483,7 @@ def abstract(
     lo_all = np.zeros((g.dim, n_pairs), dtype=smallest_uint(int(g.n.max()) - 1))
     code_all = np.zeros(n_pairs, dtype=np.uint8)
     codes = _ExtentCodes(g)
+    params = _box_params(g, z, dom_lo, dom_hi)
     inv_mask = np.isin(np.arange(g.dim), tdims)
 
     # the representatives of the translation path: index 0 in every invariant dimension
@@ -496,19 +544,23 @@ def abstract(
                     f"post/radius_post returned shapes {xp.shape}/{rp.shape}, "
                     f"expected {(n_rows, g.dim)}"
                 )
-            ok, lo, ext = _boxes(g, xp, rp, z, dom_lo, dom_hi)
-            c = codes.encode(ext)
+            ok, lo, ext = _boxes(
+                np.ascontiguousarray(xp.T, dtype=np.float64),
+                np.ascontiguousarray(rp.T, dtype=np.float64),
+                params,
+            )
+            c = codes.encode(ext)  # 0 where not ok
             if len(codes.extents) > np.iinfo(code_all.dtype).max:
                 code_all = code_all.astype(np.uint32 if len(codes.extents) > 65535 else np.uint16)
-            c[~ok] = 0
+            p0, p1 = s * m_inputs, e * m_inputs
             if whole:
-                p0, p1 = s * m_inputs, e * m_inputs
                 lo_all[:, p0:p1] = lo
                 code_all[p0:p1] = c
             else:
-                pairs = (ids[:, None] * m_inputs + rank).ravel()
-                lo_all[:, pairs] = lo
-                code_all[pairs] = c
+                rows_kept = np.repeat(keep, m_inputs)
+                for d in range(g.dim):  # boolean masks on contiguous slices: the fast scatter
+                    lo_all[d, p0:p1][rows_kept] = lo[d]
+                code_all[p0:p1][rows_kept] = c
         if bar is not None:
             bar.update(e - s)
     if bar is not None:
@@ -522,122 +574,3 @@ def abstract(
         "avoided_cells": int(avoided.sum()) if avoided is not None else 0,
     }
     return Abstraction(g, inputs, lo_all, code_all, ext_table, avoided, meta)
-
-
-# --- SCOTS v0.2's vehicle example (the benchmark reference) ----------------------------------
-
-VEHICLE_OBSTACLES = (
-    (1.0, 1.2, 0.0, 9.0),
-    (2.2, 2.4, 0.0, 5.0),
-    (2.2, 2.4, 6.0, 10.0),
-    (3.4, 3.6, 0.0, 9.0),
-    (4.6, 4.8, 1.0, 10.0),
-    (5.8, 6.0, 0.0, 6.0),
-    (5.8, 6.0, 7.0, 10.0),
-    (7.0, 7.2, 1.0, 10.0),
-    (8.2, 8.4, 0.0, 8.5),
-    (8.4, 9.3, 8.3, 8.5),
-    (9.3, 10.0, 7.1, 7.3),
-    (8.4, 9.3, 5.9, 6.1),
-    (9.3, 10.0, 4.7, 4.9),
-    (8.4, 9.3, 3.5, 3.7),
-    (9.3, 10.0, 2.3, 2.5),
-)
-
-
-def vehicle_input_terms(u: Array) -> Array:
-    """Input-only terms of the vehicle's right-hand side: (alpha, u1, cos alpha, u1 tan u2)."""
-    u = np.asarray(u, dtype=float)
-    tu2 = np.tan(u[:, 1])
-    alpha = np.arctan(tu2 / 2.0)
-    return np.stack([alpha, u[:, 0], np.cos(alpha), u[:, 0] * tu2], axis=1)
-
-
-def vehicle_rhs_plain(x: Array, p: Array) -> Array:
-    """The bicycle model as SCOTS writes it, ``u1 cos(alpha + x3) / cos(alpha)`` etc."""
-    s = p[:, 0] + x[:, 2]
-    out = np.empty_like(x)
-    out[:, 0] = p[:, 1] * np.cos(s) / p[:, 2]
-    out[:, 1] = p[:, 1] * np.sin(s) / p[:, 2]
-    out[:, 2] = p[:, 3]
-    return out
-
-
-def vehicle_rhs_fast(x: Array, p: Array) -> Array:
-    """The same bicycle model with one (SIMD) ``tan`` instead of ``cos`` and ``sin``.
-
-    With ``t = tan(s / 2)``, ``s = alpha + x3``: ``cos s = 2 / (1 + t^2) - 1`` and
-    ``sin s = 2 t / (1 + t^2)``, so ``x1' = q - g`` and ``x2' = q t`` with ``g = u1 / cos alpha``
-    and ``q = 2 g / (1 + t^2)``. ``p`` is :func:`vehicle_fast_terms` (alpha / 2, g, 2 g, u1 tan u2).
-    """
-    t = x[:, 2] * 0.5
-    t += p[:, 0]
-    np.tan(t, out=t)
-    q = t * t
-    q += 1.0
-    np.divide(p[:, 2], q, out=q)
-    out = np.empty_like(x)
-    np.subtract(q, p[:, 1], out=out[:, 0])
-    np.multiply(q, t, out=out[:, 1])
-    out[:, 2] = p[:, 3]
-    return out
-
-
-def vehicle_fast_terms(u: Array) -> Array:
-    """Input-only terms for :func:`vehicle_rhs_fast`: (alpha / 2, g, 2 g, u1 tan u2)."""
-    p = vehicle_input_terms(u)
-    g = p[:, 1] / p[:, 2]
-    return np.stack([p[:, 0] * 0.5, g, 2.0 * g, p[:, 3]], axis=0).T
-
-
-def vehicle_radius_post(r: Array, x: Array, u: Array) -> Array:
-    """SCOTS's closed-form growth bound of the vehicle (centre before integration unused)."""
-    u = np.asarray(u, dtype=float)
-    tu2 = np.tan(u[:, 1])
-    c = np.abs(u[:, 0]) * np.sqrt(tu2 * tu2 / 4.0 + 1.0)
-    r = np.array(r, dtype=float, copy=True)
-    r[:, 0] = r[:, 0] + c * r[:, 2] * 0.3
-    r[:, 1] = r[:, 1] + c * r[:, 2] * 0.3
-    return r
-
-
-def vehicle_avoid(x: Array, eta: Sequence[float] = (0.2, 0.2, 0.2)) -> Array:
-    """SCOTS's obstacle rule: centre within an obstacle box inflated by ``eta / 2 + 1e-10``."""
-    x = np.asarray(x, dtype=float)
-    c0 = eta[0] / 2.0 + 1e-10
-    c1 = eta[1] / 2.0 + 1e-10
-    out = np.zeros(len(x), dtype=bool)
-    for h0, h1, h2, h3 in VEHICLE_OBSTACLES:
-        out |= (
-            (h0 - c0 <= x[:, 0])
-            & (x[:, 0] <= h1 + c0)
-            & (h2 - c1 <= x[:, 1])
-            & (x[:, 1] <= h3 + c1)
-        )
-    return out
-
-
-def vehicle_example(
-    *, fast: bool = True, lb: Sequence[float] = (0, 0, -3.5), ub: Sequence[float] = (10, 10, 3.5)
-) -> dict[str, object]:
-    """The pieces of SCOTS v0.2's ``examples/vehicle``: grids, post, growth bound, avoid."""
-    from synthesis.integrate import rk4_post
-
-    state_grid = UniformGrid(lb, ub, (0.2, 0.2, 0.2))
-    input_grid = UniformGrid((-1, -1), (1, 1), (0.3, 0.3))
-    if fast:
-        post = rk4_post(vehicle_rhs_fast, 0.3, 10, prepare=vehicle_fast_terms)
-    else:
-        post = rk4_post(vehicle_rhs_plain, 0.3, 10, prepare=vehicle_input_terms)
-    return {
-        "state_grid": state_grid,
-        "input_grid": input_grid,
-        "post": post,
-        "radius_post": vehicle_radius_post,
-        "avoid": vehicle_avoid,
-    }
-
-
-def vehicle_true_rhs(x: Array, u: Array) -> Array:
-    """The vehicle's right-hand side on raw inputs (for soundness sampling)."""
-    return vehicle_rhs_plain(x, vehicle_input_terms(u))

@@ -9,11 +9,11 @@ from synthesis.abstraction import (
     AbstractionError,
     abstract,
     detect_translation_invariance,
-    vehicle_example,
 )
 from synthesis.grid import UniformGrid
 from synthesis.growth import closed_form_growth_bound, lipschitz_growth_bound
 from synthesis.integrate import rk4_post
+from synthesis.scots_vehicle import vehicle_example
 
 # ../shared/anchors/scots_vehicle.md, "Sample posts"
 ANCHOR = [
@@ -50,9 +50,9 @@ def _ids(grid: UniformGrid, pt: tuple[float, ...]) -> int:
     return int(grid.points_to_ids(np.array([pt], dtype=float))[0])
 
 
-@pytest.mark.parametrize("fast", [True, False])
-def test_anchor_sample_posts_reproduced(fast: bool) -> None:
-    ex = vehicle_example(fast=fast)
+@pytest.mark.parametrize("rhs", ["compiled", "numpy", "plain"])
+def test_anchor_sample_posts_reproduced(rhs: str) -> None:
+    ex = vehicle_example(rhs=rhs)
     g, ig = ex["state_grid"], ex["input_grid"]
     cells = sorted({_ids(g, row[0]) for row in ANCHOR})
     keep = np.ones(g.size, dtype=bool)
@@ -105,10 +105,19 @@ def test_reduced_vehicle_translation_path_identical() -> None:
     assert np.array_equal(gen.extents[gen.code[en]], fast.extents[fast.code[en]])
     assert gen.n_transitions == fast.n_transitions > 0
     assert gen.post_size_histogram() == fast.post_size_histogram()
-    # plain and tan-based right-hand sides agree too
-    plain = vehicle_example(fast=False, ub=(2.0, 2.0, 3.5))
-    gp = abstract(g, plain["input_grid"], plain["post"], plain["radius_post"], avoid=ex["avoid"])
-    assert np.array_equal(gp.code != 0, en) and np.array_equal(gp.lo[:, en], gen.lo[:, en])
+    # the plain (cos, sin) and half-angle (tan) right-hand sides agree too, and the numba loops
+    # compute the numpy half-angle formula bit for bit
+    for rhs in ("plain", "numpy"):
+        other = vehicle_example(rhs=rhs, ub=(2.0, 2.0, 3.5))
+        go = abstract(
+            g, other["input_grid"], other["post"], other["radius_post"], avoid=ex["avoid"]
+        )
+        assert np.array_equal(go.code != 0, en) and np.array_equal(go.lo[:, en], gen.lo[:, en])
+    numpy_post = vehicle_example(rhs="numpy")["post"]
+    rng = np.random.default_rng(3)
+    x = rng.uniform((0, 0, -3.5), (10, 10, 3.5), size=(500, 3))
+    u = rng.uniform(-1, 1, size=(500, 2))
+    assert np.array_equal(ex["post"](x, u), numpy_post(x, u))
 
 
 def test_box_storage_counts_and_expansion_agree() -> None:

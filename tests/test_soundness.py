@@ -20,10 +20,11 @@ from synthesis.abstract_problem import (
     measurement_grid,
     tile_observations,
 )
-from synthesis.abstraction import Abstraction, abstract, vehicle_example, vehicle_true_rhs
+from synthesis.abstraction import Abstraction, abstract
 from synthesis.grid import UniformGrid
 from synthesis.integrate import rk4_trajectory_end
 from synthesis.problem import ControlProblem, NoisyPositionSensor, TileSensor
+from synthesis.scots_vehicle import true_rhs, vehicle_example
 
 Array = np.ndarray
 
@@ -111,7 +112,7 @@ def test_reduced_vehicle_zero_escapes() -> None:
     )
     esc, n = _escapes(
         a,
-        vehicle_true_rhs,
+        true_rhs,
         0.3,
         np.zeros(3),
         np.random.default_rng(0),

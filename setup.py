@@ -1,0 +1,38 @@
+"""Build the two small C extensions; everything else is in pyproject.toml.
+
+Both are optional: when a compiler is missing the package installs without them and the same
+computations run in numpy (identical results, slower). ``-ffp-contract=off`` keeps every
+multiply and add separately rounded, as numpy does, so the two paths agree bit for bit.
+"""
+
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+FLAGS = ["-O3", "-ffp-contract=off", "-fno-fast-math"]
+
+
+class OptionalBuildExt(build_ext):
+    """Build extensions when possible; warn instead of failing the install."""
+
+    def run(self) -> None:
+        try:
+            super().run()
+        except Exception as err:  # noqa: BLE001 - any compiler failure
+            print(f"warning: C extensions not built ({err}); using the numpy code paths")
+
+    def build_extension(self, ext: Extension) -> None:
+        try:
+            super().build_extension(ext)
+        except Exception as err:  # noqa: BLE001
+            print(f"warning: {ext.name} not built ({err}); using the numpy code path")
+
+
+setup(
+    ext_modules=[
+        Extension("synthesis._kernels", ["synthesis/_kernels.c"], extra_compile_args=FLAGS),
+        Extension(
+            "synthesis._scots_vehicle", ["synthesis/_scots_vehicle.c"], extra_compile_args=FLAGS
+        ),
+    ],
+    cmdclass={"build_ext": OptionalBuildExt},
+)
