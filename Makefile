@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 venv: $(STAMP)
 
 # setup.py builds the two C extensions (synthesis/_kernels.c, synthesis/_scots_vehicle.c) in place
-$(STAMP): pyproject.toml constraints.txt setup.py synthesis/_kernels.c synthesis/_scots_vehicle.c
+$(STAMP): pyproject.toml constraints.txt setup.py $(wildcard synthesis/*.c synthesis/*.h)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -c constraints.txt torch==2.13.0

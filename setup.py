@@ -29,9 +29,17 @@ class OptionalBuildExt(build_ext):
 
 setup(
     ext_modules=[
-        Extension("synthesis._kernels", ["synthesis/_kernels.c"], extra_compile_args=FLAGS),
         Extension(
-            "synthesis._scots_vehicle", ["synthesis/_scots_vehicle.c"], extra_compile_args=FLAGS
+            "synthesis._kernels",
+            ["synthesis/_kernels.c"],
+            depends=["synthesis/_buffers.h"],
+            extra_compile_args=FLAGS,
+        ),
+        Extension(
+            "synthesis._scots_vehicle",
+            ["synthesis/_scots_vehicle.c"],
+            depends=["synthesis/_buffers.h"],
+            extra_compile_args=FLAGS,
         ),
     ],
     cmdclass={"build_ext": OptionalBuildExt},

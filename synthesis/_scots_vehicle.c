@@ -5,52 +5,7 @@
  * synthesis/scots_vehicle.py, rhs_compiled); these two loops do the arithmetic around it with
  * the same IEEE operations, in the same order, as rhs_numpy, so the results are identical.
  */
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
-
-static int
-acquire_f64(PyObject *obj, Py_buffer *b, int writable, const char *name)
-{
-    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
-    if (PyObject_GetBuffer(obj, b, flags) < 0) {
-        PyErr_Clear();
-        PyErr_Format(PyExc_TypeError, "%s must be a %scontiguous float64 array", name,
-                     writable ? "writable " : "");
-        return -1;
-    }
-    const char *f = b->format ? b->format : "B";
-    if (*f == '<' || *f == '=' || *f == '@')
-        f++;
-    if (b->itemsize != 8 || f[0] != 'd' || f[1] != '\0') {
-        PyErr_Format(PyExc_TypeError, "%s must be float64", name);
-        PyBuffer_Release(b);
-        return -1;
-    }
-    return 0;
-}
-
-static Py_ssize_t
-acquire_all(PyObject *const *args, Py_buffer *b, int n, int n_out, const char *const *names)
-{
-    for (int i = 0; i < n; i++) {
-        if (acquire_f64(args[i], &b[i], i >= n - n_out, names[i]) < 0) {
-            for (int k = 0; k < i; k++)
-                PyBuffer_Release(&b[k]);
-            return -1;
-        }
-    }
-    Py_ssize_t len = b[0].len / 8;
-    for (int i = 1; i < n; i++) {
-        if (b[i].len / 8 != len) {
-            PyErr_Format(PyExc_ValueError, "%s has %zd items, %s has %zd", names[i],
-                         b[i].len / 8, names[0], len);
-            for (int k = 0; k < n; k++)
-                PyBuffer_Release(&b[k]);
-            return -1;
-        }
-    }
-    return len;
-}
+#include "_buffers.h"
 
 static void
 loop_half_angle(Py_ssize_t n, const double *th, const double *ha, double *t)
@@ -76,20 +31,16 @@ loop_bicycle(Py_ssize_t n, const double *t, const double *g, const double *g2, c
 static PyObject *
 half_angle(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
+    CHECK_NARGS("half_angle", 3);
     static const char *const names[3] = {"theta", "half_alpha", "t"};
-    if (nargs != 3) {
-        PyErr_Format(PyExc_TypeError, "half_angle takes 3 arguments, got %zd", nargs);
-        return NULL;
-    }
     Py_buffer b[3];
-    Py_ssize_t n = acquire_all(args, b, 3, 1, names);
+    Py_ssize_t n = acquire_same(args, b, 3, 1, names);
     if (n < 0)
         return NULL;
     const double *th = b[0].buf, *ha = b[1].buf;
     double *t = b[2].buf;
     loop_half_angle(n, th, ha, t);
-    for (int k = 0; k < 3; k++)
-        PyBuffer_Release(&b[k]);
+    release_all(b, 3);
     Py_RETURN_NONE;
 }
 
@@ -98,20 +49,16 @@ half_angle(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 static PyObject *
 bicycle_from_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
+    CHECK_NARGS("bicycle_from_tan", 7);
     static const char *const names[7] = {"t", "g", "g2", "w", "out0", "out1", "out2"};
-    if (nargs != 7) {
-        PyErr_Format(PyExc_TypeError, "bicycle_from_tan takes 7 arguments, got %zd", nargs);
-        return NULL;
-    }
     Py_buffer b[7];
-    Py_ssize_t n = acquire_all(args, b, 7, 3, names);
+    Py_ssize_t n = acquire_same(args, b, 7, 3, names);
     if (n < 0)
         return NULL;
     const double *t = b[0].buf, *g = b[1].buf, *g2 = b[2].buf, *w = b[3].buf;
     double *o0 = b[4].buf, *o1 = b[5].buf, *o2 = b[6].buf;
     loop_bicycle(n, t, g, g2, w, o0, o1, o2);
-    for (int k = 0; k < 7; k++)
-        PyBuffer_Release(&b[k]);
+    release_all(b, 7);
     Py_RETURN_NONE;
 }
 

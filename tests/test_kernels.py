@@ -161,3 +161,16 @@ def test_compiled_vehicle_rhs_is_the_numpy_rhs() -> None:
 def test_unknown_vehicle_rhs_is_named() -> None:
     with pytest.raises(ValueError, match="'fortran'"):
         scots_vehicle.vehicle_example(rhs="fortran")
+
+
+def test_extensions_are_built_where_a_compiler_is() -> None:
+    import shutil
+    import sysconfig
+
+    compiler = (sysconfig.get_config_var("CC") or "cc").split()[0]
+    if shutil.which(compiler) is None:
+        pytest.skip(f"no C compiler ({compiler}): the numpy code paths run instead")
+    assert integrate.COMPILED and scots_vehicle.COMPILED, (
+        "a C compiler is present but synthesis._kernels / synthesis._scots_vehicle are not built; "
+        "run `pip install -e .` (or `make venv`) and read its warnings"
+    )
