@@ -14,7 +14,6 @@ translation-invariance path; the results are compared array by array (their dige
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import os
 import resource
@@ -53,6 +52,9 @@ def _peak_rss_mib() -> float:
 
 
 def _digest(*arrays: object) -> str:
+    # imported here, not at the top: OpenSSL's pages would count in the measured peak RSS
+    import hashlib
+
     import numpy as np
 
     h = hashlib.sha256()
