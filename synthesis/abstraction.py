@@ -430,7 +430,8 @@ def abstract(
       are shifted copies (the boxes are computed the same way as on the general path).
     - ``domain``: ``(lo, hi)`` replacing SCOTS's out-of-domain bounds ``first - eta/2`` and
       ``last + eta/2`` (non-periodic dimensions; ``nan`` entries keep SCOTS's bound). A pair is out
-      of domain when ``left <= lo`` or ``right >= hi`` in some dimension.
+      of domain when ``left <= lo`` or ``right >= hi`` in some dimension; bounds wider than
+      SCOTS's are narrowed to them (successor boxes never leave the grid).
     - ``cell_radius``: the start radius per dimension before padding, default ``eta / 2`` (the
       whole cell, as SCOTS). A smaller entry is only sound when the states that matter lie within
       that radius of a cell centre in that dimension (a lattice dimension, see
@@ -455,8 +456,9 @@ def abstract(
         dhi = np.asarray(domain[1], dtype=float)
         if dlo.shape != (g.dim,) or dhi.shape != (g.dim,):
             raise AbstractionError(f"domain bounds must have {g.dim} entries each")
-        dom_lo = np.where(np.isnan(dlo), dom_lo, dlo)
-        dom_hi = np.where(np.isnan(dhi), dom_hi, dhi)
+        # never wider than the grid: a box must not reach past its first or last cell
+        dom_lo = np.where(np.isnan(dlo), dom_lo, np.maximum(dlo, dom_lo))
+        dom_hi = np.where(np.isnan(dhi), dom_hi, np.minimum(dhi, dom_hi))
 
     avoided: Array | None = None
     if avoid is not None:

@@ -220,3 +220,14 @@ def test_translation_detection_rejects_state_dependent_dynamics() -> None:
     a = abstract(g, inputs, drift, growth, translation="auto")
     b = abstract(g, inputs, drift, growth)
     assert np.array_equal(a.code != 0, b.code != 0) and a.n_transitions == b.n_transitions
+
+
+def test_a_domain_wider_than_the_grid_is_narrowed_to_it() -> None:
+    g = UniformGrid((0.0,), (1.0,), (0.25,))
+    post = rk4_post(lambda x, u: np.broadcast_to(u, x.shape).copy(), 1.0, 1)
+    wide = abstract(g, np.array([[0.3]]), post, lambda r, x, u: r, domain=((-5.0,), (5.0,)))
+    plain = abstract(g, np.array([[0.3]]), post, lambda r, x, u: r)
+    assert np.array_equal(wide.code != 0, plain.code != 0)
+    assert (wide.code != 0).any() and not (wide.code != 0).all()
+    for cell in np.flatnonzero(wide.code != 0):
+        assert wide.successors(int(cell), 0).max() < g.size

@@ -174,3 +174,4 @@ def test_extensions_are_built_where_a_compiler_is() -> None:
         "a C compiler is present but synthesis._kernels / synthesis._scots_vehicle are not built; "
         "run `pip install -e .` (or `make venv`) and read its warnings"
     )
+
