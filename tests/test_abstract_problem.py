@@ -161,3 +161,11 @@ def test_cli_abstract_prints_and_writes_json(tmp_path, capsys) -> None:
     assert data["cells"] > 0 and data["transitions"] > 0 and data["inputs"] > 0
     assert "transitions" in capsys.readouterr().out
     assert main(["abstract", "ABoCD-Nope-v0"]) == 2
+    # the default follows the environment's sensor convention (half-open tile edges on Tiles-v0:
+    # no cell is ambiguous); forcing closed edges makes the cells along tile edges ambiguous
+    own, closed = tmp_path / "own.json", tmp_path / "closed.json"
+    assert main(["abstract", "ABoCD-Tiles-v0", "--json", str(own)]) == 0
+    args = ["abstract", "ABoCD-Tiles-v0", "--observation-boundary", "closed", "--json", str(closed)]
+    assert main(args) == 0
+    assert json.loads(own.read_text())["ambiguous_cells"] == 0
+    assert json.loads(closed.read_text())["ambiguous_cells"] > 0

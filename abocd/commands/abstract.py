@@ -22,8 +22,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--observation-boundary",
         choices=["closed", "interior"],
-        default="closed",
-        help="closed: cells touching a tile edge may read both colours (default)",
+        default=None,
+        help=(
+            "closed: cells touching a tile edge may read both colours; interior: edges are "
+            "half-open, as the sensor reads them. Default: the environment's own convention "
+            "(its control problem's extra['observation_boundary']), else closed"
+        ),
     )
     p.add_argument("--json", metavar="OUT", help="write the figures to this JSON file")
     p.add_argument("--progress", action="store_true", help="show a progress bar")
@@ -34,6 +38,7 @@ def handler(args: argparse.Namespace) -> int:
     import gymnasium
 
     import abocd_gym  # noqa: F401  (registers the ids)
+    from synthesis import integrate
     from synthesis.abstract_problem import build_problem_abstraction
 
     if args.env_id not in gymnasium.registry:
@@ -71,13 +76,15 @@ def handler(args: argparse.Namespace) -> int:
         "wall_seconds": round(wall, 4),
         "peak_rss_mib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "digest": fs.digest(),
+        "compiled_kernels": integrate.COMPILED,
     }
     print(
         f"{args.env_id} ({problem.name}): grid {'x'.join(map(str, out['grid']))} = "
         f"{out['cells']} cells, {out['inputs']} inputs, {out['transitions']} transitions "
         f"({out['enabled_pairs']} enabled pairs), {out['observations']} observations "
         f"({out['ambiguous_cells']} ambiguous cells), {out['initial_cells']} initial cells, "
-        f"{out['cpu_seconds']:.3f} s CPU, {out['wall_seconds']:.3f} s wall"
+        f"{out['cpu_seconds']:.3f} s CPU, {out['wall_seconds']:.3f} s wall "
+        f"({'compiled' if integrate.COMPILED else 'numpy'} inner loops)"
     )
     if args.json:
         with open(args.json, "w") as f:
