@@ -23,11 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from synthesis.grid import UniformGrid, smallest_uint
-
-try:  # compiled box arithmetic (setup.py); _boxes_numpy computes the same arrays
-    from synthesis import _kernels
-except ImportError:  # pragma: no cover - depends on the build
-    _kernels = None
+from synthesis.integrate import compiled_kernels
 
 if TYPE_CHECKING:
     from synthesis.finite_system import FiniteSystem
@@ -298,16 +294,13 @@ def _boxes(
     ``ok`` is false. The compiled loop (``synthesis/_kernels.c``) and the numpy one give the same
     arrays. A box empty in some dimension (a negative radius) raises :class:`AbstractionError`.
     """
-    if compiled is None:
-        compiled = _kernels is not None
+    kernels = compiled_kernels(compiled)
     dim, rows = xp.shape
     ok = np.empty(rows, dtype=bool)
     lo = np.empty((dim, rows), dtype=np.int64)
     ext = np.empty((dim, rows), dtype=np.int64)
-    if compiled:
-        if _kernels is None:
-            raise RuntimeError("synthesis._kernels is not built (run pip install -e .)")
-        empty = _kernels.boxes(xp, rp, params, ok, lo, ext)
+    if kernels is not None:
+        empty = kernels.boxes(xp, rp, params, ok, lo, ext)
     else:
         empty = _boxes_numpy(xp, rp, params, ok, lo, ext)
     if empty:

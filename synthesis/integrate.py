@@ -13,6 +13,7 @@ fallback (no fused multiply-add), so both give the same bits.
 from __future__ import annotations
 
 from collections.abc import Callable
+from types import ModuleType
 
 import numpy as np
 
@@ -52,6 +53,18 @@ def _last_numpy(k3: Array, h6: float, acc: Array, x: Array) -> None:
     x += acc
 
 
+def compiled_kernels(compiled: bool | None = None) -> ModuleType | None:
+    """``synthesis._kernels`` when ``compiled`` asks for it, else ``None`` (the numpy loops).
+
+    ``compiled=None`` takes the compiled loops when they are built; ``True`` insists on them.
+    """
+    if compiled is None:
+        compiled = COMPILED
+    if compiled and _kernels is None:
+        raise RuntimeError("synthesis._kernels is not built (run pip install -e .)")
+    return _kernels if compiled else None
+
+
 def rk4_stages(compiled: bool | None = None) -> tuple[Callable[..., None], ...]:
     """The four stage updates ``(first, second, third, last)`` of :func:`rk4_post`.
 
@@ -60,12 +73,9 @@ def rk4_stages(compiled: bool | None = None) -> tuple[Callable[..., None], ...]:
     ``tmp = x + c k2``; ``last(k3, h6, acc, x)``: ``x += h6 (acc + k3)``. All arrays (n, N)
     C-contiguous float64. ``compiled=None`` takes the compiled loops when built.
     """
-    if compiled is None:
-        compiled = COMPILED
-    if compiled:
-        if _kernels is None:
-            raise RuntimeError("synthesis._kernels is not built (run pip install -e .)")
-        return (_kernels.rk4_first, _kernels.rk4_second, _kernels.rk4_third, _kernels.rk4_last)
+    k = compiled_kernels(compiled)
+    if k is not None:
+        return (k.rk4_first, k.rk4_second, k.rk4_third, k.rk4_last)
     return (_first_numpy, _second_numpy, _third_numpy, _last_numpy)
 
 
@@ -118,7 +128,7 @@ def rk4_post(
             prev_u, prev_p = entry
             rows = len(u)
             if (
-                prev_u.ndim == u.ndim
+                prev_u.dtype == u.dtype
                 and prev_u.shape[1:] == u.shape[1:]
                 and rows <= len(prev_u)
                 and np.array_equal(prev_u[:rows], u)
