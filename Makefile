@@ -8,8 +8,9 @@ STAMP := $(VENV)/.installed
 
 venv: $(STAMP)
 
-# setup.py builds the two C extensions (synthesis/_kernels.c, synthesis/_scots_vehicle.c) in place
-$(STAMP): pyproject.toml constraints.txt setup.py $(wildcard synthesis/*.c synthesis/*.h)
+# setup.py builds the two C extensions (synthesis/abstraction/_kernels.c,
+# synthesis/examples/_scots_vehicle.c) in place
+$(STAMP): pyproject.toml constraints.txt setup.py $(wildcard synthesis/*.h synthesis/*/*.c)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -c constraints.txt torch==2.13.0
@@ -27,4 +28,4 @@ bench: $(STAMP)
 	$(BIN)/python scripts/bench_abstraction.py --example scots-vehicle
 
 clean:
-	rm -rf $(VENV) runs .pytest_cache build synthesis/*.so
+	rm -rf $(VENV) runs .pytest_cache build synthesis/*/*.so

@@ -1,7 +1,10 @@
 """Build the two small C extensions; everything else is in pyproject.toml.
 
 Both are optional: when a compiler is missing the package installs without them and the same
-computations run in numpy (identical results, slower). ``-ffp-contract=off`` keeps every
+computations run in numpy (identical results, slower).
+``synthesis/abstraction/_kernels.c`` holds the abstraction's inner loops,
+``synthesis/examples/_scots_vehicle.c`` the SCOTS vehicle's right-hand side; both include the
+shared ``synthesis/_buffers.h``. ``-ffp-contract=off`` keeps every
 multiply and add separately rounded, as numpy does, so the two paths agree bit for bit.
 """
 
@@ -30,14 +33,16 @@ class OptionalBuildExt(build_ext):
 setup(
     ext_modules=[
         Extension(
-            "synthesis._kernels",
-            ["synthesis/_kernels.c"],
+            "synthesis.abstraction._kernels",
+            ["synthesis/abstraction/_kernels.c"],
+            include_dirs=["synthesis"],
             depends=["synthesis/_buffers.h"],
             extra_compile_args=FLAGS,
         ),
         Extension(
-            "synthesis._scots_vehicle",
-            ["synthesis/_scots_vehicle.c"],
+            "synthesis.examples._scots_vehicle",
+            ["synthesis/examples/_scots_vehicle.c"],
+            include_dirs=["synthesis"],
             depends=["synthesis/_buffers.h"],
             extra_compile_args=FLAGS,
         ),

@@ -93,7 +93,8 @@ def measure_position(
 
 def measurement_cell(sensor: NoisyPositionSensor, measurement: Array) -> Array:
     """Per-coordinate index of the measurement-grid cell of ``measurement`` (cells of width
-    ``eta`` centred at integer multiples of ``eta``, as :class:`synthesis.grid.UniformGrid`)."""
+    ``eta`` centred at integer multiples of ``eta``, as
+    :class:`synthesis.abstraction.grid.UniformGrid`)."""
     m = np.atleast_2d(np.asarray(measurement, dtype=float))
     eta = np.asarray(sensor.eta)
     return np.floor(m / eta + 0.5).astype(np.int64)

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from synthesis.automata import Monitor, monitor
-from synthesis.ltl import parse_formula
+from synthesis.automata.ltl import parse_formula
+from synthesis.automata.monitor import Monitor, monitor
 from synthesis.problem import Box
 
 Array = np.ndarray

@@ -24,7 +24,7 @@ import gymnasium as gym
 import numpy as np
 
 try:
-    from synthesis.controller import ControllerError
+    from synthesis.controller.refinement import ControllerError
 except ImportError:  # pragma: no cover - the synthesizer is part of this project
 
     class ControllerError(ValueError):  # type: ignore[no-redef]
@@ -147,7 +147,8 @@ class EvalMetrics:
     violating steps. ``steps_per_cycle``: all steps over all completed cycles (``None`` when no
     cycle was completed). ``satisfaction_ci95``: Wilson interval over the episodes.
     ``aborted_episodes``: episodes cut short because the controller raised
-    :class:`synthesis.controller.ControllerError` (never expected of a sound abstraction).
+    :class:`synthesis.controller.refinement.ControllerError` (never expected of a sound
+    abstraction).
     """
 
     episodes: int

@@ -6,7 +6,7 @@
 Every measurement runs in a fresh subprocess so that its peak RSS (``ru_maxrss``) is its own.
 CPU time is ``time.process_time`` around the abstraction call. The vehicle example is run on the
 general path (every (cell, input) pair integrated) with two right-hand sides, the compiled one
-(``synthesis/_scots_vehicle.c`` around numpy's ``tan``) and the pure numpy one, and on the
+(``synthesis/examples/_scots_vehicle.c`` around numpy's ``tan``) and the pure numpy one, and on the
 translation-invariance path; the results are compared array by array (their digests).
 ``--plain-rhs`` adds SCOTS's own cos/sin formula in numpy.
 """
@@ -66,8 +66,9 @@ def _digest(*arrays: object) -> str:
 def worker_vehicle(path: str, rhs: str) -> dict:
     import numpy as np
 
-    from synthesis import integrate, scots_vehicle
-    from synthesis.abstraction import abstract
+    from synthesis.abstraction import integrate
+    from synthesis.abstraction.relation import abstract
+    from synthesis.examples import scots_vehicle
 
     ex = scots_vehicle.vehicle_example(rhs=rhs)
     rss0 = _peak_rss_mib()
@@ -112,7 +113,7 @@ def worker_vehicle(path: str, rhs: str) -> dict:
 
 def worker_problem(which: str) -> dict:
     if which == "example-point":
-        from synthesis.abstract_problem import example_point_robot
+        from synthesis.examples.robots import example_point_robot
 
         problem = example_point_robot()
         env_id = None
@@ -128,7 +129,7 @@ def worker_problem(which: str) -> dict:
             return {"example": which, "error": f"{env_id} is not registered"}
         env = gymnasium.make(env_id)
         problem = env.unwrapped.control_problem
-    from synthesis.abstract_problem import build_problem_abstraction
+    from synthesis.abstraction.problem_abstraction import build_problem_abstraction
 
     t_cpu = time.process_time()
     t_wall = time.perf_counter()

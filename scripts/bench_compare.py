@@ -38,7 +38,9 @@ def suite_envs() -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from baselines.compare import get_budget, markdown_table, run_compare, unavailable_notes
+    from baselines.budgets import get_budget
+    from baselines.compare import run_compare
+    from baselines.table import markdown_table, unavailable_notes
 
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--envs", help="comma-separated environment ids (default: the whole suite)")

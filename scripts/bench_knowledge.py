@@ -49,9 +49,10 @@ KEYS = (
 
 def _full_observation_wins(system, formula: str) -> tuple[int, bool]:
     """(# cells whose initial pair wins with the cell observed, initial cells all win)."""
-    from synthesis.knowledge import _dba, _Product
+    from synthesis.engines.knowledge.product import KnowledgeProduct
+    from synthesis.engines.knowledge.tables import dba_tables
 
-    pr = _Product(system, _dba(formula, system.propositions))
+    pr = KnowledgeProduct(system, dba_tables(formula, system.propositions))
     w = pr.win_pair.reshape(system.n_states, -1)[:, pr.dba.initial[0]]
     return int(w.sum()), bool(w[np.asarray(system.initial)].all())
 
@@ -60,9 +61,9 @@ def bench_env(env_id: str, layout: str | None, eta, boundary: str | None, timeou
     import gymnasium as gym
 
     import abocd_gym  # noqa: F401
-    from synthesis.abstract_problem import abstract_problem
+    from synthesis.abstraction.problem_abstraction import abstract_problem
     from synthesis.certificate import certify
-    from synthesis.knowledge import solve
+    from synthesis.engines.knowledge.solve import solve
 
     kw = {"layout": layout} if layout else {}
     prob = gym.make(env_id, **kw).unwrapped.control_problem
@@ -103,7 +104,8 @@ def bench_env(env_id: str, layout: str | None, eta, boundary: str | None, timeou
 def bench_heading(timeout: float) -> list[dict]:
     """The 'open case' of the prototype: a heading robot with an unknown start heading."""
     from synthesis.certificate import certify
-    from synthesis.knowledge import DEFAULT_TASK, grid_robot_system, solve
+    from synthesis.engines.knowledge.solve import solve
+    from synthesis.examples.grid_robot import DEFAULT_TASK, grid_robot_system
 
     rows = []
     for n, headings, pattern, density in (
@@ -131,9 +133,9 @@ def bench_heading(timeout: float) -> list[dict]:
 
 
 def bench_ltl() -> list[dict]:
-    from synthesis.bounded import check_model
-    from synthesis.knowledge import ltlsynt_knowledge
-    from synthesis.ltlsynt import system_game
+    from synthesis.engines.bounded.game import check_model
+    from synthesis.engines.ltlsynt.bounded import system_game
+    from synthesis.engines.ltlsynt.knowledge import ltlsynt_knowledge
 
     cases = json.loads(CASES.read_text())
     ltlsynt_knowledge("G (r -> X g)", ["r"], ["g"])  # warm up (numba, Spot)

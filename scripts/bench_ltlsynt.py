@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from synthesis.ltlsynt import ltlsynt
+from synthesis.engines.ltlsynt.solve import ltlsynt
 
 DEFAULT_CASES = Path(__file__).resolve().parents[1] / "benchmarks" / "ltl_synthesis_cases.json"
 

@@ -1,8 +1,8 @@
 """Scaling of the synthesis engines on larger layouts and finer grids.
 
-Instances are grid robots (``synthesis.knowledge.grid_robot_system``: a point robot and a robot
-with 8 headings, known or unknown start heading; 2x2-cell tiles in 5 colours laid out so that no
-two touching tiles share a colour, as in ``tiles4x4``; pick-up and drop-off 2x2 regions in
+Instances are grid robots (``synthesis.examples.grid_robot.grid_robot_system``: a point robot and a
+robot with 8 headings, known or unknown start heading; 2x2-cell tiles in 5 colours laid out so that
+no two touching tiles share a colour, as in ``tiles4x4``; pick-up and drop-off 2x2 regions in
 opposite corners, start in the centre; a one-cell lateral disturbance) of growing size, up to
 and beyond 20 000 cells, plus the abstraction of
 ``ABoCD-Tiles-v0`` at finer resolutions when :mod:`abocd_gym` is importable. Every run is a
@@ -12,8 +12,9 @@ separate process (so the peak memory is the run's own); each engine has a time l
     python scripts/bench_scaling.py --quick             # small sizes only
     python scripts/bench_scaling.py --engines knowledge,sat,counting --timeout 120
 
-Engines: ``knowledge`` (breakpoint game), ``sat`` (bounded synthesis, ``synthesis.bounded``),
-``counting`` (knowledge-counting safety game with k raised stepwise).
+Engines: ``knowledge`` (breakpoint game), ``sat`` (bounded synthesis,
+``synthesis.engines.bounded``), ``counting`` (knowledge-counting safety game with k raised
+stepwise).
 """
 
 from __future__ import annotations
@@ -46,7 +47,8 @@ def run_one(spec: dict) -> dict:
     import numpy as np
 
     from synthesis.certificate import certify
-    from synthesis.knowledge import grid_robot_system, peak_rss_mib
+    from synthesis.examples.grid_robot import grid_robot_system
+    from synthesis.resources import peak_rss_mib
 
     t0 = time.perf_counter()
     if spec["kind"] == "grid":
@@ -56,7 +58,7 @@ def run_one(spec: dict) -> dict:
         import gymnasium as gym
 
         import abocd_gym  # noqa: F401
-        from synthesis.abstract_problem import abstract_problem
+        from synthesis.abstraction.problem_abstraction import abstract_problem
 
         kw = {"layout": spec["layout"]} if spec.get("layout") else {}
         prob = gym.make(spec["env"], **kw).unwrapped.control_problem
@@ -67,15 +69,15 @@ def run_one(spec: dict) -> dict:
     engine = spec["engine"]
     timeout = spec["timeout"]
     if engine == "knowledge":
-        from synthesis.knowledge import solve
+        from synthesis.engines.knowledge.solve import solve
 
         res = solve(system, formula, timeout=timeout, **spec.get("options", {}))
     elif engine == "counting":
-        from synthesis.knowledge_counting import solve
+        from synthesis.engines.knowledge.counting import solve
 
         res = solve(system, formula, timeout=timeout, k_max=64)
     elif engine == "sat":
-        from synthesis.bounded import solve
+        from synthesis.engines.bounded.solve import solve
 
         res = solve(system, formula, timeout=timeout, max_states=16)
     else:

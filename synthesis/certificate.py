@@ -22,8 +22,8 @@ import numpy as np
 import spot
 from spot import buddy
 
+from synthesis.controller.mealy import MealyMachine
 from synthesis.finite_system import FiniteSystem
-from synthesis.mealy import MealyMachine
 
 __all__ = ["Certificate", "certify"]
 

@@ -5,20 +5,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from synthesis.abstract_problem import (
-    ProblemAbstractionError,
-    abstract_problem,
-    build_problem_abstraction,
-    example_point_robot,
-    example_unicycle,
+from synthesis.abstraction.errors import ProblemAbstractionError
+from synthesis.abstraction.maps import (
     measurement_cell,
     measurement_cells,
     measurement_grid,
     measurement_quantizer,
     observation_map,
-    problem_grid,
     tile_observations,
 )
+from synthesis.abstraction.problem_abstraction import (
+    abstract_problem,
+    build_problem_abstraction,
+    problem_grid,
+)
+from synthesis.examples.robots import example_point_robot, example_unicycle
 from synthesis.problem import Box, NoisyPositionSensor
 
 

@@ -5,15 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from synthesis.abstraction import (
-    AbstractionError,
-    abstract,
-    detect_translation_invariance,
-)
-from synthesis.grid import UniformGrid
-from synthesis.growth import closed_form_growth_bound, lipschitz_growth_bound
-from synthesis.integrate import rk4_post
-from synthesis.scots_vehicle import vehicle_example
+from synthesis.abstraction.errors import AbstractionError
+from synthesis.abstraction.grid import UniformGrid
+from synthesis.abstraction.growth import closed_form_growth_bound, lipschitz_growth_bound
+from synthesis.abstraction.integrate import rk4_post
+from synthesis.abstraction.relation import abstract, detect_translation_invariance
+from synthesis.examples.scots_vehicle import vehicle_example
 
 # ../shared/anchors/scots_vehicle.md, "Sample posts"
 ANCHOR = [

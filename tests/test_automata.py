@@ -1,4 +1,4 @@
-"""Tests of ``synthesis.automata`` against the direct LTL semantics of ``synthesis.ltl``."""
+"""Tests of ``synthesis.automata`` against the direct LTL semantics (``synthesis.automata.ltl``)."""
 
 from __future__ import annotations
 
@@ -9,23 +9,17 @@ import numpy as np
 import pytest
 import spot
 
-from synthesis.automata import (
-    SCC_COMPILED_MIN_NODES,
-    AutomatonError,
-    ExplicitAutomaton,
-    Monitor,
-    accepts_lasso,
+from synthesis.automata.explicit import AutomatonError, ExplicitAutomaton, accepts_lasso
+from synthesis.automata.hoa import from_hoa, to_hoa
+from synthesis.automata.ltl import FormulaError, evaluate_lasso
+from synthesis.automata.monitor import Monitor, monitor
+from synthesis.automata.scc import SCC_COMPILED_MIN_NODES, scc_csr, strongly_connected_components
+from synthesis.automata.translate import (
     buchi,
     deterministic_buchi,
-    from_hoa,
-    monitor,
-    scc_csr,
     spot_translate,
-    strongly_connected_components,
-    to_hoa,
     universal_cobuchi,
 )
-from synthesis.ltl import FormulaError, evaluate_lasso
 
 TASK = "G !obstacle & G F pickup & G F dropoff"
 TASK_PROPS = ("dropoff", "obstacle", "pickup")

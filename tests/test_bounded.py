@@ -7,20 +7,16 @@ import itertools
 import numpy as np
 import pytest
 
-from synthesis.automata import universal_cobuchi
-from synthesis.bounded import (
-    BoundedEncoder,
-    check_model,
-    cube_cover,
-    full_information_dual,
-    game_from_product,
-    solve,
-)
+from synthesis.automata.product import product_uca
+from synthesis.automata.translate import universal_cobuchi
 from synthesis.certificate import certify
-from synthesis.engines import synthesize
+from synthesis.controller.mealy import MealyMachine
+from synthesis.engines.bounded.cubes import cube_cover
+from synthesis.engines.bounded.encoder import BoundedEncoder
+from synthesis.engines.bounded.game import check_model, game_from_product
+from synthesis.engines.bounded.solve import full_information_dual, solve
+from synthesis.engines.registry import synthesize
 from synthesis.finite_system import FiniteSystem, from_successor_lists
-from synthesis.mealy import MealyMachine
-from synthesis.product import product_uca
 
 LEFT, RIGHT = 0, 1
 END, MID = 0, 1

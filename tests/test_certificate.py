@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from synthesis.certificate import certify
+from synthesis.controller.mealy import MealyMachine
 from synthesis.finite_system import from_successor_lists
-from synthesis.mealy import MealyMachine
 
 # Observations: C (start), A, B (which branch), D (the ambiguous junction), E (goal), F (crash)
 C, A, B, D, E, F = range(6)
@@ -274,5 +274,5 @@ def test_certificate_shares_no_code_with_the_engines():
         elif isinstance(node, ast.ImportFrom):
             imported.add(node.module)
     allowed = {"__future__", "time", "dataclasses", "numpy", "spot"}
-    allowed |= {"synthesis.finite_system", "synthesis.mealy"}
+    allowed |= {"synthesis.finite_system", "synthesis.controller.mealy"}
     assert imported <= allowed, imported - allowed

@@ -13,9 +13,9 @@ import pytest
 import abocd_gym  # noqa: F401
 from abocd.cli import main
 from synthesis.certificate import certify
-from synthesis.controller import load_refined_controller
-from synthesis.controller_file import document_checksum, load_controller
-from synthesis.mealy import MealyMachine
+from synthesis.controller.file_format import document_checksum, load_controller
+from synthesis.controller.load import load_refined_controller
+from synthesis.controller.mealy import MealyMachine
 
 ENV = "ABoCD-PointTiles-v0"
 # the knowledge engine solves this task in about a second (the SAT engine needs more states)
@@ -242,7 +242,7 @@ def test_bad_input_exits_2(tmp_path, capsys):
 
 
 def test_load_refined_controller_checks_the_problem(synthesized, tmp_path):
-    from synthesis.controller_file import ControllerFileError
+    from synthesis.controller.file_format import ControllerFileError
 
     ctrl, _ = synthesized
     env = gym.make(ENV)

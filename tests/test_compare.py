@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 from abocd.cli import main
-from baselines.compare import COMPARE_KEYS, POLICY_KEYS, get_budget, run_compare
+from baselines.budgets import get_budget
+from baselines.compare import COMPARE_KEYS, POLICY_KEYS, run_compare
 from baselines.harness import METRIC_NAMES
 
 SMALL = "ABoCD-PointTiles-v0"

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from synthesis.controller import (
+from synthesis.controller.mealy import MealyMachine
+from synthesis.controller.refinement import (
     ControllerError,
     OutputFeedbackController,
     RefinedController,
@@ -13,7 +14,6 @@ from synthesis.controller import (
     observation_shape_for,
     quantizer_for,
 )
-from synthesis.mealy import MealyMachine
 from synthesis.problem import Box, ControlProblem, NoisyPositionSensor, TileSensor
 
 
@@ -152,7 +152,7 @@ def test_gamma_lands_in_the_abstract_observations(env_id, boundary):
     import gymnasium as gym
 
     import abocd_gym  # noqa: F401
-    from synthesis.abstract_problem import abstract_problem, problem_grid
+    from synthesis.abstraction.problem_abstraction import abstract_problem, problem_grid
 
     env = gym.make(env_id, terminate_on_violation=False)
     problem = env.unwrapped.control_problem

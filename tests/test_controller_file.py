@@ -8,7 +8,7 @@ import os
 import numpy as np
 import pytest
 
-from synthesis.controller_file import (
+from synthesis.controller.file_format import (
     FORMAT,
     VERSION,
     ControllerFileError,
@@ -16,7 +16,7 @@ from synthesis.controller_file import (
     load_controller,
     save_controller,
 )
-from synthesis.mealy import MealyMachine
+from synthesis.controller.mealy import MealyMachine
 
 DIGEST = "ab" * 32
 FORMULA = "G !obstacle & G F goal"

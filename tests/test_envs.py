@@ -17,7 +17,7 @@ from gymnasium.utils.env_checker import check_env
 import abocd_gym
 from abocd_gym.dynamics import PointRobot, Unicycle, simulate
 from abocd_gym.sensors import TileLookup, colour_at, tile_colour
-from synthesis.ltl import FormulaError
+from synthesis.automata.ltl import FormulaError
 from synthesis.problem import Box, ControlProblem, NoisyPositionSensor, TileSensor
 
 IDS = sorted(abocd_gym.ENV_IDS)
@@ -185,7 +185,7 @@ def test_control_problem_is_the_problem_the_agent_faces(env_id: str) -> None:
     assert p.rhs(x, u).shape == (4, n)
     assert p.lipschitz(u).shape == (4, n, n)
     if "Noisy" in env_id:
-        from synthesis.grid import UniformGrid
+        from synthesis.abstraction.grid import UniformGrid
 
         assert isinstance(p.sensor, NoisyPositionSensor) and p.sensor.epsilon > 0
         mgrid = UniformGrid(p.sensor.lb, p.sensor.ub, p.sensor.eta)
@@ -205,7 +205,7 @@ def test_control_problem_is_the_problem_the_agent_faces(env_id: str) -> None:
 
 def test_default_grids() -> None:
     """Grid sizes at the default eta (the numbers docs/environments.md quotes)."""
-    from synthesis.grid import UniformGrid
+    from synthesis.abstraction.grid import UniformGrid
 
     sizes = {}
     for env_id in IDS:
@@ -314,7 +314,7 @@ def test_tile_lookup_on_edges_follows_the_grid_rounding() -> None:
     """Half-open tiles: an edge reads the tile above / to the right, as positions round to
     cells in ``UniformGrid``; the outer top / right edge reads the tile there; plain tiles
     read 0; every reading is allowed by the closed-tile (set-valued) semantics."""
-    from synthesis.abstract_problem import tile_observations
+    from synthesis.abstraction.maps import tile_observations
 
     sensor = TileSensor(
         ("plain", "red", "blue"),
@@ -338,8 +338,8 @@ def test_edge_readings_match_the_interior_observation_map(env_id: str) -> None:
     """Positions on every cell edge and corner (tile edges included) read a colour the
     synthesizer's ``observation_boundary="interior"`` map allows for the cell the position
     rounds to."""
-    from synthesis.abstract_problem import observation_map
-    from synthesis.grid import UniformGrid
+    from synthesis.abstraction.grid import UniformGrid
+    from synthesis.abstraction.maps import observation_map
 
     env = make(env_id).unwrapped
     p = env.control_problem
@@ -442,7 +442,7 @@ def test_cli_lists_and_renders(tmp_path, capsys: pytest.CaptureFixture[str]) -> 
 def test_abstraction_cells_align_with_tiles_and_regions(env_id: str) -> None:
     """At the default eta every position cell lies in one tile (no ambiguous colour) and every
     region edge is a cell edge (each cell is inside or outside each region)."""
-    from synthesis.grid import UniformGrid
+    from synthesis.abstraction.grid import UniformGrid
 
     env = make(env_id).unwrapped
     p = env.control_problem

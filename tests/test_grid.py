@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from synthesis.grid import GridError, UniformGrid, llround, smallest_uint
+from synthesis.abstraction.grid import GridError, UniformGrid, llround, smallest_uint
 
 
 def test_llround_rounds_half_away_from_zero() -> None:

@@ -107,8 +107,8 @@ def test_bad_arguments() -> None:
 def test_harness_drives_a_refined_mealy_controller() -> None:
     """The certified controller's class (``RefinedController``) runs through the same harness;
     here a one-state Mealy machine that always moves north: it hits the arena wall."""
-    from synthesis.controller import refined_controller_for
-    from synthesis.mealy import MealyMachine
+    from synthesis.controller.mealy import MealyMachine
+    from synthesis.controller.refinement import refined_controller_for
 
     env = gym.make(SMALL)
     problem = env.unwrapped.control_problem

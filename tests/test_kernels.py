@@ -1,18 +1,22 @@
-"""The compiled inner loops (``synthesis/_kernels.c``, ``synthesis/_scots_vehicle.c``) against the
-numpy code they replace: the same bits, the same errors, and the input cache of ``rk4_post``."""
+"""The compiled inner loops (``synthesis/abstraction/_kernels.c``,
+``synthesis/examples/_scots_vehicle.c``) against the numpy code they replace: the same bits, the
+same errors, and the input cache of ``rk4_post``."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from synthesis import integrate, scots_vehicle
-from synthesis.abstraction import AbstractionError, _box_params, _boxes, abstract
-from synthesis.grid import UniformGrid
-from synthesis.integrate import rk4_post
+from synthesis.abstraction import integrate
+from synthesis.abstraction.boxes import box_params, successor_boxes
+from synthesis.abstraction.errors import AbstractionError
+from synthesis.abstraction.grid import UniformGrid
+from synthesis.abstraction.integrate import rk4_post
+from synthesis.abstraction.relation import abstract
+from synthesis.examples import scots_vehicle
 
 needs_kernels = pytest.mark.skipif(
-    not integrate.COMPILED, reason="synthesis._kernels not built (pip install -e .)"
+    not integrate.COMPILED, reason="synthesis.abstraction._kernels not built (pip install -e .)"
 )
 
 
@@ -95,11 +99,11 @@ def _random_boxes(rng: np.random.Generator, rows: int) -> tuple[np.ndarray, np.n
 def test_compiled_boxes_equal_numpy_boxes() -> None:
     g = UniformGrid((0, 0, -np.pi), (10, 10, np.pi), (0.2, 0.25, 2 * np.pi / 16), periodic=(2,))
     z = g.eta / 1e10
-    params = _box_params(g, z, g.first - g.eta / 2, g.last + g.eta / 2)
+    params = box_params(g, z, g.first - g.eta / 2, g.last + g.eta / 2)
     rng = np.random.default_rng(5)
     xp, rp = _random_boxes(rng, 20000)
-    ok_c, lo_c, ext_c = _boxes(xp, rp, params, compiled=True)
-    ok_n, lo_n, ext_n = _boxes(xp, rp, params, compiled=False)
+    ok_c, lo_c, ext_c = successor_boxes(xp, rp, params, compiled=True)
+    ok_n, lo_n, ext_n = successor_boxes(xp, rp, params, compiled=False)
     assert np.array_equal(ok_c, ok_n)
     assert np.array_equal(lo_c, lo_n) and np.array_equal(ext_c, ext_n)
     # the mix exercises every branch
@@ -112,11 +116,11 @@ def test_compiled_boxes_equal_numpy_boxes() -> None:
 @pytest.mark.parametrize("compiled", [False, True])
 def test_negative_radius_is_rejected(compiled: bool) -> None:
     if compiled and not integrate.COMPILED:
-        pytest.skip("synthesis._kernels not built")
+        pytest.skip("synthesis.abstraction._kernels not built")
     g = UniformGrid((0.0,), (1.0,), (0.1,))
-    params = _box_params(g, g.eta / 1e10, g.first - g.eta / 2, g.last + g.eta / 2)
+    params = box_params(g, g.eta / 1e10, g.first - g.eta / 2, g.last + g.eta / 2)
     with pytest.raises(AbstractionError, match="negative radius"):
-        _boxes(np.array([[0.5, 0.5]]), np.array([[0.05, -0.3]]), params, compiled=compiled)
+        successor_boxes(np.array([[0.5, 0.5]]), np.array([[0.05, -0.3]]), params, compiled=compiled)
     post = rk4_post(lambda x, u: 0.0 * x, 0.1, 1)
     with pytest.raises(AbstractionError, match="negative radius"):
         abstract(g, np.zeros((1, 1)), post, lambda r, x, u: -r)
@@ -124,7 +128,7 @@ def test_negative_radius_is_rejected(compiled: bool) -> None:
 
 @needs_kernels
 def test_kernel_arguments_are_checked() -> None:
-    from synthesis import _kernels
+    from synthesis.abstraction import _kernels
 
     a = np.zeros((2, 5))
     with pytest.raises(TypeError, match="tmp"):
@@ -143,7 +147,7 @@ def test_kernel_arguments_are_checked() -> None:
         _kernels.rk4_first(a, "half", a, a.copy())
 
 
-@pytest.mark.skipif(not scots_vehicle.COMPILED, reason="synthesis._scots_vehicle not built")
+@pytest.mark.skipif(not scots_vehicle.COMPILED, reason="examples._scots_vehicle not built")
 def test_compiled_vehicle_rhs_is_the_numpy_rhs() -> None:
     rng = np.random.default_rng(2)
     u = rng.uniform(-1, 1, size=(300, 2))
@@ -171,7 +175,8 @@ def test_extensions_are_built_where_a_compiler_is() -> None:
     if shutil.which(compiler) is None:
         pytest.skip(f"no C compiler ({compiler}): the numpy code paths run instead")
     assert integrate.COMPILED and scots_vehicle.COMPILED, (
-        "a C compiler is present but synthesis._kernels / synthesis._scots_vehicle are not built; "
+        "a C compiler is present but synthesis.abstraction._kernels / "
+        "synthesis.examples._scots_vehicle are not built; "
         "run `pip install -e .` (or `make venv`) and read its warnings"
     )
 

@@ -9,17 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from synthesis.automata import deterministic_buchi
+from synthesis.automata.translate import deterministic_buchi
 from synthesis.certificate import certify
+from synthesis.controller.mealy import MealyMachine
+from synthesis.engines.games.buchi import solve_buchi_game
+from synthesis.engines.knowledge.solve import solve
+from synthesis.engines.ltlsynt.knowledge import ltlsynt_knowledge
+from synthesis.examples.grid_robot import DEFAULT_TASK, grid_robot_system
 from synthesis.finite_system import FiniteSystem, from_successor_lists
-from synthesis.knowledge import (
-    DEFAULT_TASK,
-    grid_robot_system,
-    ltlsynt_knowledge,
-    solve,
-    solve_buchi_game,
-)
-from synthesis.mealy import MealyMachine
 
 CASES = Path(__file__).resolve().parents[1] / "benchmarks" / "ltl_synthesis_cases.json"
 
@@ -266,7 +263,7 @@ def test_agrees_with_brute_force_reference(kw):
 
 
 def test_agrees_with_sat_engine_on_small_instances():
-    bounded = pytest.importorskip("synthesis.bounded")
+    bounded = pytest.importorskip("synthesis.engines.bounded.solve")
     instances = [
         (_alternating(True), "G F pickup"),
         (_alternating(False), "G F pickup"),
@@ -351,8 +348,8 @@ def test_persistence_task_takes_the_counting_route():
 
 @pytest.mark.skipif(not CASES.exists(), reason="benchmark cases not available")
 def test_ltl_synthesis_cases_all_verdicts_right():
-    from synthesis.bounded import check_model
-    from synthesis.ltlsynt import system_game
+    from synthesis.engines.bounded.game import check_model
+    from synthesis.engines.ltlsynt.bounded import system_game
 
     cases = json.loads(CASES.read_text())
     assert len(cases) == 29

@@ -1,11 +1,11 @@
-"""Tests of ``synthesis.ltl``: parsing, propositions, direct lasso evaluation."""
+"""Tests of ``synthesis.automata.ltl``: parsing, propositions, direct lasso evaluation."""
 
 from __future__ import annotations
 
 import pytest
 import spot
 
-from synthesis.ltl import (
+from synthesis.automata.ltl import (
     FormulaError,
     atomic_propositions,
     evaluate_lasso,

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from abocd.cli import main as cli_main
-from synthesis.ltl import FormulaError, evaluate_lasso
-from synthesis.ltlsynt import ltlsynt
+from synthesis.automata.ltl import FormulaError, evaluate_lasso
+from synthesis.engines.ltlsynt.solve import ltlsynt
 
 CASES_FILE = (
     Path(__file__).resolve().parents[1] / "benchmarks" / "ltl_synthesis_cases.json"

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from synthesis.certificate import certify
-from synthesis.knowledge import DEFAULT_TASK, grid_robot_system, solve
-from synthesis.mealy import MealyMachine
-from synthesis.minimize import equivalent, minimize_mealy, reachable_part
+from synthesis.controller.mealy import MealyMachine
+from synthesis.controller.minimize import equivalent, minimize_mealy, reachable_part
+from synthesis.engines.knowledge.solve import solve
+from synthesis.examples.grid_robot import DEFAULT_TASK, grid_robot_system
 
 
 def _random_machine(rng: np.random.Generator, n: int, n_obs: int, n_act: int, p_undef: float):

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from synthesis.automata import universal_cobuchi
+from synthesis.automata.product import product_uca, reachable_states
+from synthesis.automata.translate import universal_cobuchi
 from synthesis.finite_system import from_successor_lists
-from synthesis.product import product_uca, reachable_states
 
 PROPS = ("bad", "goal")
 

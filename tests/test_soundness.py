@@ -12,19 +12,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from synthesis.abstract_problem import (
-    build_problem_abstraction,
-    example_point_robot,
-    example_unicycle,
-    measurement_cells,
-    measurement_grid,
-    tile_observations,
-)
-from synthesis.abstraction import Abstraction, abstract
-from synthesis.grid import UniformGrid
-from synthesis.integrate import rk4_trajectory_end
+from synthesis.abstraction.grid import UniformGrid
+from synthesis.abstraction.integrate import rk4_trajectory_end
+from synthesis.abstraction.maps import measurement_cells, measurement_grid, tile_observations
+from synthesis.abstraction.problem_abstraction import build_problem_abstraction
+from synthesis.abstraction.relation import Abstraction, abstract
+from synthesis.examples.robots import example_point_robot, example_unicycle
+from synthesis.examples.scots_vehicle import true_rhs, vehicle_example
 from synthesis.problem import ControlProblem, NoisyPositionSensor, TileSensor
-from synthesis.scots_vehicle import true_rhs, vehicle_example
 
 Array = np.ndarray
 

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import abocd_gym  # noqa: F401
-from synthesis.abstract_problem import abstract_problem
+from synthesis.abstraction.problem_abstraction import abstract_problem
 from synthesis.certificate import certify
-from synthesis.controller import refined_controller_for
-from synthesis.engines import synthesize
+from synthesis.controller.refinement import refined_controller_for
+from synthesis.engines.registry import synthesize
 
 EPISODES = 6
 

@@ -38,8 +38,8 @@ def handler(args: argparse.Namespace) -> int:
     import gymnasium
 
     import abocd_gym  # noqa: F401  (registers the ids)
-    from synthesis import integrate
-    from synthesis.abstract_problem import build_problem_abstraction
+    from synthesis.abstraction import integrate
+    from synthesis.abstraction.problem_abstraction import build_problem_abstraction
 
     if args.env_id not in gymnasium.registry:
         known = sorted(i for i in gymnasium.registry if i.startswith("ABoCD-"))

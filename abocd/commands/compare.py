@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from baselines.compare import BUDGETS
+from baselines.budgets import BUDGETS
 from baselines.harness import DEFAULT_K_CYCLES
 from baselines.ppo import POLICIES, TRUST_WARNING
 
@@ -74,7 +74,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def handler(args: argparse.Namespace) -> int:
     from abocd.commands.train_ppo import parse_env_kwargs
-    from baselines.compare import get_budget, run_compare
+    from baselines.budgets import get_budget
+    from baselines.compare import run_compare
 
     try:
         policies = args.policies

@@ -58,7 +58,7 @@ def load_policy(args: argparse.Namespace, env_kwargs: dict[str, Any] | None) -> 
     if not path.exists():
         raise ValueError(f"--controller {spec}: no such file or directory")
     if path.suffix == ".json":
-        from baselines.compare import load_certified
+        from baselines.certified import load_certified
 
         # a file from elsewhere: it must be for exactly this environment's abstraction
         return load_certified(path, args.env_id, env_kwargs, check_digest=True)

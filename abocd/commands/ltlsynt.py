@@ -44,8 +44,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from synthesis.ltl import FormulaError
-    from synthesis.ltlsynt import ltlsynt
+    from synthesis.automata.ltl import FormulaError
+    from synthesis.engines.ltlsynt.solve import ltlsynt
 
     ins, outs = _names(args.ins), _names(args.outs)
     try:

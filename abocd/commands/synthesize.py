@@ -100,7 +100,7 @@ def console(quiet: bool = False) -> Any:
 
 def layout_hash(layout: str | None) -> str | None:
     """SHA-256 of the layout file (or of the built-in layout's text); ``None`` if none given."""
-    from synthesis.controller_file import file_sha256
+    from synthesis.controller.file_format import file_sha256
 
     if layout is None:
         return None
@@ -153,7 +153,7 @@ def make_problem(
 
 def abstract(problem: Any, progress: bool, options: dict[str, Any] | None = None) -> Any:
     """The finite abstraction of ``problem`` (``options``: keyword arguments of the abstraction)."""
-    from synthesis.abstract_problem import abstract_problem
+    from synthesis.abstraction.problem_abstraction import abstract_problem
 
     return abstract_problem(problem, progress=progress, **(options or {}))
 
@@ -179,8 +179,8 @@ def abstraction_summary(system: Any, seconds: float) -> dict[str, Any]:
 def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
     """The pipeline; returns ``(exit code, report)``. Raises :class:`InputError` on bad input."""
     from synthesis.certificate import certify
-    from synthesis.controller_file import save_controller, write_json_atomic
-    from synthesis.engines import DEFAULT_ENGINE, ENGINES, synthesize
+    from synthesis.controller.file_format import save_controller, write_json_atomic
+    from synthesis.engines.registry import DEFAULT_ENGINE, ENGINES, synthesize
 
     con = console(args.quiet)
     progress = not args.quiet
@@ -310,7 +310,7 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
 
 
 def main(args: argparse.Namespace) -> int:
-    from synthesis.controller_file import ControllerFileError
+    from synthesis.controller.file_format import ControllerFileError
 
     try:
         code, _ = run(args)

@@ -59,7 +59,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
     from synthesis.certificate import certify
-    from synthesis.controller_file import load_controller
+    from synthesis.controller.file_format import load_controller
 
     con = console(args.quiet)
     cf = load_controller(args.file, verify_checksum=not args.no_checksum)
@@ -102,7 +102,7 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
 
 
 def main(args: argparse.Namespace) -> int:
-    from synthesis.controller_file import ControllerFileError
+    from synthesis.controller.file_format import ControllerFileError
 
     try:
         code, verdict = run(args)

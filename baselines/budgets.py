@@ -1,0 +1,67 @@
+"""The comparison's budgets: PPO steps, training seeds, evaluation episodes, synthesis time."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+from baselines.ppo import (
+    FAIR_POLICIES,
+    POLICIES,
+)
+
+
+@dataclass(frozen=True)
+class Budget:
+    """A named compute budget: how long to train, how many seeds, how many evaluation episodes."""
+
+    name: str
+    timesteps: int
+    seeds: tuple[int, ...]
+    episodes: int
+    synthesis_timeout_s: float
+    policies: tuple[str, ...] = FAIR_POLICIES
+    description: str = ""
+
+
+BUDGETS: dict[str, Budget] = {
+    "smoke": Budget("smoke", 512, (0,), 3, 60.0, description="for tests: seconds"),
+    "demo": Budget(
+        "demo",
+        timesteps=50_000,
+        seeds=(0, 1),
+        episodes=50,
+        synthesis_timeout_s=180.0,
+        description="about 10 minutes on 2 CPU cores",
+    ),
+    "full": Budget(
+        "full",
+        timesteps=300_000,
+        seeds=(0, 1, 2, 3, 4),
+        episodes=200,
+        synthesis_timeout_s=3600.0,
+        policies=POLICIES,
+        description="about 2-3 hours per environment on 2 CPU cores (scripts/bench_compare.py)",
+    ),
+}
+
+
+def get_budget(name: str, **overrides: Any) -> Budget:
+    """The named budget with ``overrides`` (``None`` values are ignored)."""
+    if name not in BUDGETS:
+        raise ValueError(f"unknown budget {name!r}; known: {', '.join(BUDGETS)}")
+    fields = {k: v for k, v in overrides.items() if v is not None}
+    if "seeds" in fields:
+        fields["seeds"] = tuple(int(s) for s in fields["seeds"])
+    if "policies" in fields:
+        fields["policies"] = tuple(fields["policies"])
+        for p in fields["policies"]:
+            if p not in POLICIES:
+                raise ValueError(f"unknown PPO policy {p!r}; known: {', '.join(POLICIES)}")
+    b = replace(BUDGETS[name], **fields)
+    if b.timesteps < 1 or b.episodes < 1 or not b.seeds or b.synthesis_timeout_s <= 0:
+        raise ValueError(
+            f"budget {name!r} with overrides {fields}: timesteps and episodes must be >= 1, "
+            "seeds non-empty and the synthesis limit positive"
+        )
+    return b

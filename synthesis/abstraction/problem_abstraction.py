@@ -1,0 +1,221 @@
+"""From a :class:`ControlProblem` to the finite abstract system of the paper (Sec. 4).
+
+The transition relation is the SCOTS-style grid abstraction of
+:mod:`synthesis.abstraction.relation`: the nominal post ``x_dot = rhs(x, u)`` integrated with RK4,
+the disturbance ``|w_i| <= disturbance[i]`` and the cell spread handled by the general Lipschitz
+growth bound. Leaving the arena (in the position coordinates) takes a pair out of domain: the input
+is not enabled there.
+
+The observation map ``H^`` and the predicate map are non-deterministic, computed from the closed
+cell boxes (Thm. 2): a cell produces every observation some point of it can produce, and may
+satisfy every proposition whose region it meets (it must satisfy it when it lies inside one region
+box). Cells sticking out of the arena may satisfy ``problem.outside``. Initial cells are the cells
+meeting ``problem.start``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from synthesis.abstraction.errors import ProblemAbstractionError
+from synthesis.abstraction.grid import UniformGrid
+from synthesis.abstraction.growth import lipschitz_growth_bound
+from synthesis.abstraction.integrate import rk4_post
+from synthesis.abstraction.maps import observation_map, predicate_map
+from synthesis.abstraction.relation import Abstraction, abstract
+from synthesis.finite_system import FiniteSystem
+from synthesis.problem import ControlProblem
+
+Array = np.ndarray
+
+
+@dataclass
+class ProblemAbstraction:
+    """Everything :func:`abstract_problem` computes, before the CSR expansion."""
+
+    problem: ControlProblem
+    grid: UniformGrid
+    abstraction: Abstraction
+    observations: Array
+    observation_names: tuple[str, ...]
+    propositions: tuple[str, ...]
+    pred_may: Array
+    pred_must: Array
+    initial: Array
+    meta: dict[str, object] = field(default_factory=dict)
+
+    def to_finite_system(self) -> FiniteSystem:
+        t = time.perf_counter()
+        sys = self.abstraction.to_finite_system(
+            self.observations,
+            self.propositions,
+            self.pred_may,
+            self.pred_must,
+            self.initial,
+            input_names=tuple(self.problem.input_names),
+            observation_names=self.observation_names,
+            meta=dict(self.meta),
+        )
+        sys.meta["expand_seconds"] = time.perf_counter() - t
+        sys.validate()
+        return sys
+
+
+def problem_grid(
+    problem: ControlProblem, eta: float | tuple[float, ...] | None = None
+) -> UniformGrid:
+    """The state grid of ``problem`` (``eta`` overrides ``problem.eta``), periodic dims wrapping."""
+    e = problem.eta if eta is None else eta
+    e_t = tuple(float(v) for v in np.broadcast_to(np.asarray(e, dtype=float), (problem.state_dim,)))
+    return UniformGrid(problem.state_lb, problem.state_ub, e_t, periodic=problem.periodic)
+
+
+def initial_cells(problem: ControlProblem, grid: UniformGrid) -> Array:
+    """Ids of the cells meeting ``problem.start`` (closed, all of its dimensions)."""
+    start = problem.start
+    mask = np.ones(grid.size, dtype=bool)
+    idx = (np.arange(grid.size)[:, None] // grid.strides) % grid.n
+    for d in range(min(start.dim, grid.dim)):
+        c = grid.first[d] + np.arange(grid.n[d]) * grid.eta[d]
+        a, b = start.lo[d], start.hi[d]
+        h = grid.eta[d] / 2
+        if grid.period_mask[d]:
+            per = grid.n[d] * grid.eta[d]
+            ok = np.zeros(grid.n[d], dtype=bool)
+            for k in (-1, 0, 1):
+                ok |= (c - h + k * per <= b) & (c + h + k * per >= a)
+            if b - a >= per:
+                ok[:] = True
+        else:
+            ok = (c - h <= b) & (c + h >= a)
+        mask &= ok[idx[:, d]]
+    return np.flatnonzero(mask)
+
+
+def lattice_cell_radius(problem: ControlProblem, grid: UniformGrid, post: object) -> Array | None:
+    """Start radii for :func:`abstract`: ``lattice_tolerance`` in lattice dims, else ``eta / 2``.
+
+    A lattice dimension must carry no disturbance, the start region must lie within the
+    tolerance of cell centres there, and every input must map each lattice value of every cell
+    onto a lattice value again (checked on all (cell, input) pairs; ``ProblemAbstractionError``
+    names the first dimension, input and cell that leave the lattice).
+    """
+    dims = tuple(problem.lattice_dims)
+    if not dims:
+        return None
+    tol = float(problem.lattice_tolerance)
+    radius = grid.eta / 2
+    for d in dims:
+        if not 0 <= d < grid.dim:
+            raise ProblemAbstractionError(f"lattice dimension {d} out of range")
+        if problem.disturbance[d] != 0:
+            raise ProblemAbstractionError(
+                f"lattice dimension {d} has disturbance bound {problem.disturbance[d]}, not 0"
+            )
+        if tol <= 0 or tol >= grid.eta[d] / 4:
+            raise ProblemAbstractionError(f"lattice_tolerance {tol} must be in (0, eta/4)")
+        for bound in (problem.start.lo[d], problem.start.hi[d]):
+            off = (bound - grid.first[d]) / grid.eta[d]
+            if abs(off - round(off)) * grid.eta[d] > tol:
+                raise ProblemAbstractionError(
+                    f"start region bound {bound} of lattice dimension {d} is not a cell centre"
+                )
+        if problem.start.hi[d] - problem.start.lo[d] > 2 * tol:
+            raise ProblemAbstractionError(f"start region must fix lattice dimension {d}")
+    centres = grid.ids_to_points(np.arange(grid.size))
+    inputs = problem.input_array
+    for j, u in enumerate(inputs):
+        nxt = np.asarray(post(centres.copy(), np.repeat(u[None, :], len(centres), 0)), dtype=float)
+        for d in dims:
+            off = (nxt[:, d] - grid.first[d]) / grid.eta[d]
+            err = np.abs(off - np.round(off)) * grid.eta[d]
+            bad = np.flatnonzero(err > tol)
+            if len(bad):
+                raise ProblemAbstractionError(
+                    f"input {j} moves lattice dimension {d} off the lattice by {err[bad[0]]:.3g} "
+                    f"in cell {int(bad[0])} (a turn must be a whole number of grid steps)"
+                )
+    radius = radius.copy()
+    radius[list(dims)] = tol
+    return radius
+
+
+def build_problem_abstraction(
+    problem: ControlProblem,
+    eta: float | tuple[float, ...] | None = None,
+    *,
+    progress: bool = False,
+    chunk_pairs: int = 8192,
+    observation_boundary: str | None = None,
+) -> ProblemAbstraction:
+    """Grid, box-form transition relation, observation and predicate maps, initial cells.
+
+    ``observation_boundary``: see :func:`observation_map`; ``None`` takes the problem's own
+    ``extra["observation_boundary"]`` (the convention its sensor follows), else ``"closed"``.
+    """
+    if observation_boundary is None:
+        observation_boundary = str(problem.extra.get("observation_boundary", "closed"))
+    t_wall = time.perf_counter()
+    t_cpu = time.process_time()
+    grid = problem_grid(problem, eta)
+    n = problem.state_dim
+    if len(problem.disturbance) != n:
+        raise ProblemAbstractionError(
+            f"disturbance has {len(problem.disturbance)} entries, the state {n}"
+        )
+    steps = int(problem.integration_steps)
+    post = rk4_post(problem.rhs, problem.tau, steps)
+    radius = lipschitz_growth_bound(problem.lipschitz, problem.disturbance, problem.tau, steps)
+    dom_lo = np.full(n, np.nan)
+    dom_hi = np.full(n, np.nan)
+    for d in problem.position_dims:
+        if d in problem.periodic:
+            raise ProblemAbstractionError(f"position dimension {d} cannot be periodic")
+        dom_lo[d] = problem.state_lb[d]
+        dom_hi[d] = problem.state_ub[d]
+    cell_radius = lattice_cell_radius(problem, grid, post)
+    abs_ = abstract(
+        grid,
+        problem.input_array,
+        post,
+        radius,
+        domain=(dom_lo, dom_hi),
+        cell_radius=cell_radius,
+        chunk_pairs=chunk_pairs,
+        progress=progress,
+    )
+    obs, obs_names = observation_map(problem, grid, boundary=observation_boundary)
+    props, may, must = predicate_map(problem, grid)
+    init = initial_cells(problem, grid)
+    if len(init) == 0:
+        raise ProblemAbstractionError(f"no cell meets the start region {problem.start}")
+    meta: dict[str, object] = {
+        "problem": problem.name,
+        "eta": tuple(float(v) for v in grid.eta),
+        "grid_cells": tuple(int(v) for v in grid.n),
+        "n_transitions": abs_.n_transitions,
+        "observation_boundary": observation_boundary,
+        "ambiguous_cells": int((obs.sum(axis=1) > 1).sum()),
+        "abstraction_cpu_seconds": abs_.meta["cpu_seconds"],
+        "abstraction_wall_seconds": abs_.meta["wall_seconds"],
+        "cpu_seconds": time.process_time() - t_cpu,
+        "wall_seconds": time.perf_counter() - t_wall,
+    }
+    return ProblemAbstraction(problem, grid, abs_, obs, obs_names, props, may, must, init, meta)
+
+
+def abstract_problem(
+    problem: ControlProblem,
+    eta: float | tuple[float, ...] | None = None,
+    *,
+    progress: bool = False,
+    observation_boundary: str | None = None,
+) -> FiniteSystem:
+    """The finite abstract system ``S^`` (with ``H^`` and the predicate map) of ``problem``."""
+    pa = build_problem_abstraction(
+        problem, eta, progress=progress, observation_boundary=observation_boundary
+    )
+    return pa.to_finite_system()

@@ -1,0 +1,7 @@
+"""Plain LTL synthesis (SYNTCOMP style): :func:`synthesis.engines.ltlsynt.solve.ltlsynt`.
+
+- :mod:`~synthesis.engines.ltlsynt.partition`: the input/output partition, checked;
+- :mod:`~synthesis.engines.ltlsynt.bounded`: bounded synthesis of the system and its dual;
+- :mod:`~synthesis.engines.ltlsynt.knowledge`: Buchi or parity games on the exact automaton;
+- :mod:`~synthesis.engines.ltlsynt.solve`: the dispatch by engine name.
+"""
