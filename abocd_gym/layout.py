@@ -231,6 +231,7 @@ def validate(layout: Layout) -> None:
     arena = layout.arena
     if arena.dim != 2:
         raise LayoutError(f"arena must be 2-dimensional, got lo={arena.lo}, hi={arena.hi}")
+    _check_box(arena, "arena")
     if not all(a < b for a, b in zip(arena.lo, arena.hi, strict=True)):
         raise LayoutError(f"arena is empty: lo={arena.lo}, hi={arena.hi}")
     colours = layout.colours
@@ -277,6 +278,8 @@ def validate(layout: Layout) -> None:
     tiles = layout.tiles
     for t in tiles:
         _check_box(t.box, f"tile {t.name!r}")
+        if not all(a < b for a, b in zip(t.box.lo, t.box.hi, strict=True)):
+            raise LayoutError(f"tile {t.name!r} has zero width ({_fmt(t.box)})")
         if not t.box.inside(arena):
             raise LayoutError(f"tile {t.name!r} ({_fmt(t.box)}) lies outside the arena")
     for a_i, a in enumerate(tiles):
@@ -297,7 +300,7 @@ def validate(layout: Layout) -> None:
             )
         _check_box(r.box, f"region {r.name!r}")
         if not all(a < b for a, b in zip(r.box.lo, r.box.hi, strict=True)):
-            raise LayoutError(f"region {r.name!r} is empty ({_fmt(r.box)})")
+            raise LayoutError(f"region {r.name!r} has zero width ({_fmt(r.box)})")
         if not r.box.inside(arena):
             raise LayoutError(f"region {r.name!r} ({_fmt(r.box)}) lies outside the arena")
     regs = layout.regions
@@ -335,6 +338,10 @@ def validate(layout: Layout) -> None:
                 isinstance(e, int | float) and not isinstance(e, bool) for e in v
             ):
                 raise LayoutError(f"{section}.{k} = {v!r} must be a list of numbers")
+            elif isinstance(v, list) and not all(math.isfinite(e) for e in v):
+                raise LayoutError(f"{section}.{k} = {v!r} has entries that are not finite")
+            elif isinstance(v, float) and not math.isfinite(v):
+                raise LayoutError(f"{section}.{k} = {v!r} is not a finite number")
 
 
 def _check_box(box: Box, what: str) -> None:
@@ -493,6 +500,8 @@ def load(path: str | Path | Layout) -> Layout:
                 f"{', '.join(builtin_layouts())}"
             )
         return loads(res.read_text(encoding="utf-8"), source=f"builtin:{p.name}")
+    if p.is_dir():
+        raise LayoutError(f"layout {str(p)!r} is a directory, not a layout file")
     if not p.is_file():
         raise LayoutError(f"layout file {str(p)!r} does not exist")
     return loads(p.read_text(encoding="utf-8"), source=str(p))

@@ -3,8 +3,11 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from synthesis.abstraction.maps import tile_reading
 from synthesis.problem import NoisyPositionSensor, TileSensor
 
 Array = np.ndarray
@@ -16,33 +19,12 @@ def tile_colour(sensor: TileSensor, positions: Array) -> Array:
     A position reads the tile whose half-open box ``[lo, hi)`` contains it, so on the edge
     shared by two tiles it reads the tile above / to the right: the cell the position rounds to
     in the abstraction grid (``UniformGrid.points_to_indices``), which makes the abstraction's
-    ``"interior"`` observation map exact. On the outer top / right edge of the tiled floor, where
-    no half-open tile contains the position, the coordinate on that edge is compared closed (the
-    others stay half-open), so it reads the tile whose cell the position is clipped to; a
-    position on no tile reads 0. Every reading is one of the closed-tile readings of the
-    set-valued sensor.
+    ``"interior"`` observation map exact. On the top / right face of ``sensor.bounds`` (the
+    arena) it reads the tile just inside; a position on no tile reads 0. This is
+    :func:`synthesis.abstraction.maps.tile_reading`, the function the abstraction is checked
+    against; every reading is one of the closed-tile readings of the set-valued sensor.
     """
-    p = np.atleast_2d(np.asarray(positions, dtype=float))[:, :2]
-    out = np.zeros(len(p), dtype=np.int64)
-    done = np.zeros(len(p), dtype=bool)
-    for closed in _CLOSED_PASSES:
-        for box, colour in sensor.tiles:
-            lo = np.asarray(box.lo[:2])
-            hi = np.asarray(box.hi[:2])
-            below = np.where(closed, p <= hi, p < hi)
-            hit = np.all((p >= lo) & below, axis=1) & ~done
-            out[hit] = colour
-            done |= hit
-    return out
-
-
-# which coordinates are compared closed at the upper side, tried in this order
-_CLOSED_PASSES = (
-    np.array([False, False]),
-    np.array([False, True]),
-    np.array([True, False]),
-    np.array([True, True]),
-)
+    return tile_reading(sensor, positions)
 
 
 def colour_at(sensor: TileSensor, position: Array) -> int:
@@ -59,24 +41,22 @@ class TileLookup:
         self.lo = np.array([b.lo[:2] for b, _ in sensor.tiles], dtype=float).reshape(n, 2)
         self.hi = np.array([b.hi[:2] for b, _ in sensor.tiles], dtype=float).reshape(n, 2)
         self.colour = np.array([c for _, c in sensor.tiles], dtype=np.int64)
+        b = sensor.bounds
+        self.top = None if b is None else (float(b.hi[0]), float(b.hi[1]))
 
     def __call__(self, position: Array) -> int:
         if not len(self.colour):
             return 0
         x, y = float(position[0]), float(position[1])
+        if self.top is not None:  # the arena's top / right face reads the tile just inside
+            if x == self.top[0]:
+                x = math.nextafter(x, -math.inf)
+            if y == self.top[1]:
+                y = math.nextafter(y, -math.inf)
         lo, hi = self.lo, self.hi
-        inside = (lo[:, 0] <= x) & (lo[:, 1] <= y)
-        xo, yo = x < hi[:, 0], y < hi[:, 1]
-        hit = inside & xo & yo
+        hit = (lo[:, 0] <= x) & (lo[:, 1] <= y) & (x < hi[:, 0]) & (y < hi[:, 1])
         k = int(np.argmax(hit))
-        if hit[k]:
-            return int(self.colour[k])
-        xc, yc = x <= hi[:, 0], y <= hi[:, 1]
-        for hit in (inside & xo & yc, inside & xc & yo, inside & xc & yc):
-            k = int(np.argmax(hit))
-            if hit[k]:
-                return int(self.colour[k])
-        return 0
+        return int(self.colour[k]) if hit[k] else 0
 
 
 def measure_position(

@@ -65,10 +65,15 @@ class TileSensor:
     ``colours[0]`` is the plain floor; ``tiles`` are coloured boxes over the position
     coordinates (the first two state dimensions), each with an index into ``colours``.
     A position on the shared edge of two tiles may read either colour (set-valued sensor).
+
+    The environments' sensor reads tiles as half-open boxes ``[lo, hi)`` (one reading per point,
+    :func:`synthesis.abstraction.maps.tile_reading`); ``bounds`` (the arena) closes them at its
+    upper faces: a position on the top / right edge of the arena reads the tile just inside.
     """
 
     colours: tuple[str, ...]
     tiles: tuple[tuple[Box, int], ...]
+    bounds: Box | None = None
 
     @property
     def n_observations(self) -> int:

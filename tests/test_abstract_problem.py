@@ -12,7 +12,9 @@ from synthesis.abstraction.maps import (
     measurement_grid,
     measurement_quantizer,
     observation_map,
+    rounding_edges,
     tile_observations,
+    tile_reading,
 )
 from synthesis.abstraction.problem_abstraction import (
     abstract_problem,
@@ -67,12 +69,14 @@ def test_tile_observation_boundary_modes() -> None:
 
     from synthesis.problem import TileSensor
 
-    # a tile whose edges are cell edges: [0.1, 0.9]^2
-    tile = Box((0.1, 0.1), (0.9, 0.9))
+    # a tile whose edges are cell edges, [0.1, 0.9]^2 as the grid rounds (the float nearest 0.1
+    # may round into the cell below: see test_interior_map_follows_the_grid_rounding_in_floats)
+    g = problem_grid(example_point_robot())
+    e = rounding_edges(g, 0)
+    tile = Box((e[1], e[1]), (e[5], e[5]))
     p = dataclasses.replace(
         example_point_robot(), sensor=TileSensor(("plain", "red"), ((tile, 1),))
     )
-    g = problem_grid(p)
     closed, _ = observation_map(p, g, boundary="closed")
     interior, _ = observation_map(p, g, boundary="interior")
     assert np.all(closed >= interior) and interior.any(axis=1).all()
@@ -84,8 +88,31 @@ def test_tile_observation_boundary_modes() -> None:
     with pytest.raises(ProblemAbstractionError):
         observation_map(p, g, boundary="fuzzy")
     # the point semantics: inside a tile its colour, elsewhere plain
-    obs = tile_observations(p.sensor, np.array([[0.5, 0.5], [2.0, 2.0], [0.9, 0.5]]))
+    obs = tile_observations(p.sensor, np.array([[0.5, 0.5], [2.0, 2.0], [e[5] - 1e-9, 0.5]]))
     assert obs.tolist() == [[False, True], [True, False], [False, True]]
+
+
+def test_interior_map_follows_the_grid_rounding_in_floats() -> None:
+    """eta = 0.2 is not a float: the floats just below a tile edge written as 0.1 may round
+    into the cell above it. The interior map then lets that cell read plain floor, as the
+    half-open sensor does there; a zero-width tile is refused."""
+    import dataclasses
+
+    from synthesis.problem import TileSensor
+
+    base = example_point_robot()
+    g = problem_grid(base)
+    e = rounding_edges(g, 0)
+    tile = Box((0.1, 0.1), (0.9, 0.9))
+    p = dataclasses.replace(base, sensor=TileSensor(("plain", "red"), ((tile, 1),)))
+    h, _ = observation_map(p, g, boundary="interior")
+    for x in (e[1], float(np.nextafter(e[1], np.inf)), 0.1, 0.3, e[5], 0.9):
+        pt = np.array([[x, 0.5], [0.5, x], [x, x]])
+        cells = g.points_to_ids(pt, check=False)
+        assert h[cells, tile_reading(p.sensor, pt)].all(), x
+    line = TileSensor(("plain", "red"), ((Box((0.1, 0.1), (0.9, 0.1)), 1),))
+    with pytest.raises(ProblemAbstractionError, match="zero width"):
+        observation_map(dataclasses.replace(base, sensor=line), g, boundary="interior")
 
 
 def test_noisy_position_gamma_and_observation_map() -> None:

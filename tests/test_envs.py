@@ -312,25 +312,27 @@ def test_point_robot_moves_by_u_plus_w() -> None:
 
 def test_tile_lookup_on_edges_follows_the_grid_rounding() -> None:
     """Half-open tiles: an edge reads the tile above / to the right, as positions round to
-    cells in ``UniformGrid``; the outer top / right edge reads the tile there; plain tiles
-    read 0; every reading is allowed by the closed-tile (set-valued) semantics."""
+    cells in ``UniformGrid``; the top / right face of the sensor's bounds (the arena) reads the
+    tile just inside, a tile's top edge inside the arena the floor above it; plain tiles read
+    0; every reading is allowed by the closed-tile (set-valued) semantics."""
     from synthesis.abstraction.maps import tile_observations
 
-    sensor = TileSensor(
-        ("plain", "red", "blue"),
-        ((Box((0, 0), (1, 1)), 1), (Box((1, 0), (2, 1)), 2), (Box((2, 0), (3, 1)), 0)),
-    )
+    tiles = ((Box((0, 0), (1, 1)), 1), (Box((1, 0), (2, 1)), 2), (Box((2, 0), (3, 1)), 0))
     pts = np.array(
         [[0.5, 0.5], [1.0, 0.5], [1.5, 0.5], [3.5, 3.0], [2.0, 1.0], [0.0, 0.0], [1.5, 1.0],
-         [2.0, 0.5], [3.0, 0.5]]
+         [2.0, 0.5], [3.0, 0.5], [0.5, 1.0]]
     )  # fmt: skip
-    expected = [1, 2, 2, 0, 0, 1, 2, 0, 0]
-    assert tile_colour(sensor, pts).tolist() == expected
-    look = TileLookup(sensor)
-    assert [look(p) for p in pts] == expected
-    assert colour_at(sensor, pts[1]) == 2
-    allowed = tile_observations(sensor, pts)
-    assert all(allowed[k, c] for k, c in enumerate(expected))
+    for bounds, expected in (
+        (None, [1, 2, 2, 0, 0, 1, 0, 0, 0, 0]),
+        (Box((0, 0), (3, 1)), [1, 2, 2, 0, 0, 1, 2, 0, 0, 1]),
+    ):
+        sensor = TileSensor(("plain", "red", "blue"), tiles, bounds=bounds)
+        assert tile_colour(sensor, pts).tolist() == expected
+        look = TileLookup(sensor)
+        assert [look(p) for p in pts] == expected
+        assert colour_at(sensor, pts[1]) == 2
+        allowed = tile_observations(sensor, pts)
+        assert all(allowed[k, c] for k, c in enumerate(expected))
 
 
 @pytest.mark.parametrize("env_id", ["ABoCD-PointTiles-v0", "ABoCD-Tiles-v0"])

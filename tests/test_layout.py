@@ -160,6 +160,20 @@ def edit(old: str, new: str) -> str:
             "region 'rock'.*lo > hi",
         ),
         (edit('proposition = "pickup"', 'proposition = "pick up"'), "invalid proposition name"),
+        # zero width: a line the sensor could read but no cell of the abstraction would
+        (
+            BASE + '\n[[tile]]\nname = "line"\ncolour = "red"\nlo = [0.2, 1.0]\nhi = [0.8, 1.0]\n',
+            "tile 'line' has zero width",
+        ),
+        (
+            edit("lo = [1.5, 0.0]\nhi = [2.0, 0.5]", "lo = [1.5, 0.0]\nhi = [1.5, 0.5]"),
+            "region 'd' has zero width",
+        ),
+        # non-finite numbers
+        (BASE + "\n[robot]\nspeed = nan\n", "robot.speed = nan is not a finite number"),
+        (BASE + "\n[robot]\ndisturbance = [0.01, inf]\n", "robot.disturbance .*not finite"),
+        (BASE + "\n[sensor]\nepsilon = -inf\n", "sensor.epsilon = -inf is not a finite"),
+        (edit("hi = [2.0, 2.0]\n\n[tiles]", "hi = [2.0, inf]\n\n[tiles]"), "arena.*non-finite"),
         ("name = 'x'\n[arena\n", "not valid TOML"),
     ],
 )
@@ -173,5 +187,7 @@ def test_missing_files_and_names_are_reported(tmp_path) -> None:
         load("nosuchlayout")
     with pytest.raises(LayoutError, match="does not exist"):
         load(tmp_path / "absent.toml")
+    with pytest.raises(LayoutError, match="is a directory, not a layout file"):
+        load(tmp_path)
     with pytest.raises(LayoutError, match="no \\[start\\]"):
         loads('name = "x"\n[arena]\nlo = [0.0, 0.0]\nhi = [1.0, 1.0]\n')

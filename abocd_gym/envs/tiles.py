@@ -296,7 +296,9 @@ class TilesEnv(gym.Env):
             gamma=shaping_gamma,
         )
 
-        self._colour_sensor = TileSensor(self.layout.colours, self.layout.sensor_tiles)
+        self._colour_sensor = TileSensor(
+            self.layout.colours, self.layout.sensor_tiles, bounds=arena
+        )
         self._lookup = TileLookup(self._colour_sensor)
         self._colour = 0
         if sensor == "tiles":

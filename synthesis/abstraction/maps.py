@@ -42,13 +42,6 @@ def _meets(lo: Array, hi: Array, box: Box) -> Array:
     return np.all((lo <= bhi) & (hi >= blo), axis=1)
 
 
-def _overlaps(lo: Array, hi: Array, box: Box) -> Array:
-    """Boxes (lo, hi) share interior with ``box``?"""
-    blo = np.asarray(box.lo, dtype=float)[: lo.shape[1]]
-    bhi = np.asarray(box.hi, dtype=float)[: lo.shape[1]]
-    return np.all((lo < bhi) & (hi > blo), axis=1)
-
-
 def _inside(lo: Array, hi: Array, box: Box) -> Array:
     blo = np.asarray(box.lo, dtype=float)[: lo.shape[1]]
     bhi = np.asarray(box.hi, dtype=float)[: lo.shape[1]]
@@ -147,18 +140,128 @@ def tile_observations(sensor: TileSensor, points: Array) -> Array:
     """The tile sensor's possible readings at positions (N, >=2): bool (N, n_colours).
 
     A point reads the colour of every tile that contains it (closed tiles: on a shared edge
-    either colour), and plain floor (colour 0) where it is not inside a coloured tile.
+    either colour), and plain floor (colour 0) where it is not inside the half-open box
+    ``[lo, hi)`` of a coloured tile (on the top / right edge of the coloured floor either).
+    Every reading of :func:`tile_reading` is among them.
     """
     p = np.atleast_2d(np.asarray(points, dtype=float))
     out = np.zeros((len(p), sensor.n_observations), dtype=bool)
     for box, colour in sensor.tiles:
         out[:, colour] |= box.contains(p)
-    coloured = [(b, c) for b, c in sensor.tiles if c != 0]
     in_tile = np.zeros(len(p), dtype=bool)
-    for b, _ in coloured:
-        in_tile |= b.contains(p)
+    for b, c in sensor.tiles:
+        if c != 0:
+            lo, hi = np.asarray(b.lo[:2], dtype=float), np.asarray(b.hi[:2], dtype=float)
+            in_tile |= np.all((p[:, :2] >= lo) & (p[:, :2] < hi), axis=1)
     out[:, 0] |= ~in_tile
     return out
+
+
+def _closed_top(sensor: TileSensor, p: Array) -> Array:
+    """Positions on the upper faces of ``sensor.bounds`` moved one float inside (half-open)."""
+    if sensor.bounds is None:
+        return p
+    hi = np.asarray(sensor.bounds.hi[:2], dtype=float)
+    return np.where(p == hi, np.nextafter(hi, -np.inf), p)
+
+
+def tile_reading(sensor: TileSensor, points: Array) -> Array:
+    """The environments' tile sensor: one colour index per position (N, >=2) -> (N,) int64.
+
+    A position reads the tile whose half-open box ``[lo, hi)`` contains it (tiles do not
+    overlap, so there is at most one), plain floor (0) where none does; on the top / right face
+    of ``sensor.bounds`` the tile just inside is read. So on an edge shared by two tiles the
+    tile above / to the right is read: the cell the position rounds to in the grid.
+    """
+    p = _closed_top(sensor, np.atleast_2d(np.asarray(points, dtype=float))[:, :2])
+    out = np.zeros(len(p), dtype=np.int64)
+    for box, colour in sensor.tiles:
+        lo = np.asarray(box.lo[:2], dtype=float)
+        hi = np.asarray(box.hi[:2], dtype=float)
+        out[np.all((p >= lo) & (p < hi), axis=1)] = colour
+    return out
+
+
+def check_tiles(sensor: TileSensor) -> None:
+    """``ProblemAbstractionError`` for a tile of zero width or a colour index out of range."""
+    k = sensor.n_observations
+    for box, colour in sensor.tiles:
+        if not 0 <= colour < k:
+            raise ProblemAbstractionError(f"tile colour index {colour} out of range")
+        if not all(np.isfinite(box.lo + box.hi)) or any(
+            a >= b for a, b in zip(box.lo[:2], box.hi[:2], strict=True)
+        ):
+            raise ProblemAbstractionError(
+                f"tile lo={list(box.lo)}, hi={list(box.hi)} has zero width (or is not finite)"
+            )
+
+
+def rounding_edges(grid: UniformGrid, dim: int) -> Array:
+    """The cell edges of ``dim`` as the grid's own rounding sees them: ``edges[k]`` is the
+    smallest float that :meth:`UniformGrid.points_to_indices` puts into cell ``k`` or above
+    (``k = 1..n-1``); ``edges[0] = -inf``, ``edges[n] = +inf``. Cell ``k`` holds exactly the
+    floats in ``[edges[k], edges[k+1])``."""
+    n = int(grid.n[dim])
+    first, eta = float(grid.first[dim]), float(grid.eta[dim])
+
+    def index(x: float) -> int:
+        return int(np.floor((x - first + eta / 2) / eta))
+
+    out = np.empty(n + 1)
+    out[0], out[n] = -np.inf, np.inf
+    for k in range(1, n):
+        x = first + (k - 0.5) * eta
+        while index(x) >= k:
+            x = float(np.nextafter(x, -np.inf))
+        while index(x) < k:
+            x = float(np.nextafter(x, np.inf))
+        out[k] = x
+    return out
+
+
+def _covered_half_open(lo: Array, hi: Array, tiles: list[Box]) -> bool:
+    """Is the half-open box ``[lo, hi)`` inside the union of the half-open ``tiles``? Exact."""
+    tl = np.asarray([b.lo[:2] for b in tiles], dtype=float).reshape(-1, 2)
+    th = np.asarray([b.hi[:2] for b in tiles], dtype=float).reshape(-1, 2)
+    touch = np.all((tl < hi) & (th > lo), axis=1)
+    tl, th = tl[touch], th[touch]
+    if not len(tl):
+        return False
+    cuts = [np.unique(np.clip(np.concatenate([[lo[j], hi[j]], tl[:, j], th[:, j]]), lo[j], hi[j]))
+            for j in range(2)]  # fmt: skip
+    for a0, b0 in zip(cuts[0][:-1], cuts[0][1:], strict=True):
+        for a1, b1 in zip(cuts[1][:-1], cuts[1][1:], strict=True):
+            # the elementary box [a, b) is covered iff one tile contains all of it
+            if not np.any((tl[:, 0] <= a0) & (th[:, 0] >= b0) & (tl[:, 1] <= a1) & (th[:, 1] >= b1)):
+                return False
+    return True
+
+
+def _interior_tile_map(sensor: TileSensor, grid: UniformGrid, dims: tuple[int, ...]) -> Array:
+    """H^ of the half-open sensor (:func:`tile_reading`) over the position sub-grid: a cell
+    reads exactly the colours its points (the floats the grid rounds into it) can read."""
+    n = grid.n[list(dims)]
+    edges = [rounding_edges(grid, d) for d in dims]
+    lo_b = np.full(2, -np.inf) if sensor.bounds is None else np.asarray(sensor.bounds.lo[:2])
+    hi_b = np.full(2, np.inf) if sensor.bounds is None else np.asarray(sensor.bounds.hi[:2])
+    top = np.nextafter(hi_b, np.inf)  # arena points lie in [lo_b, top)
+    below = np.nextafter(hi_b, -np.inf)  # where a point on the top face is read
+    h = np.zeros((int(np.prod(n)), sensor.n_observations), dtype=bool)
+    coloured = [b for b, c in sensor.tiles if c != 0]
+    for j in range(int(n[1])):
+        for i in range(int(n[0])):
+            lo = np.array([edges[0][i], edges[1][j]])
+            hi = np.array([edges[0][i + 1], edges[1][j + 1]])
+            a, b = np.maximum(lo, lo_b), np.minimum(hi, top)
+            if np.all(a < b):  # the arena points of the cell, as the sensor reads them
+                lo, hi = np.minimum(a, below), np.minimum(b, hi_b)
+            c = i + j * int(n[0])
+            for box, colour in sensor.tiles:
+                if np.all((np.asarray(box.lo[:2]) < hi) & (np.asarray(box.hi[:2]) > lo)):
+                    h[c, colour] = True
+            if not _covered_half_open(lo, hi, coloured):
+                h[c, 0] = True
+    return h
 
 
 def observation_map(
@@ -168,9 +271,10 @@ def observation_map(
 
     ``boundary="closed"`` (sound for every point of the closed cell and the set-valued tile
     sensor): a cell touching a tile only along an edge may read its colour. ``"interior"``
-    ignores such measure-zero contacts: a colour counts when the tile overlaps the cell with
-    positive area, plain floor when the coloured tiles do not cover the cell (sound for every
-    point off the tile edges).
+    is exact for the environments' half-open sensor (:func:`tile_reading`): a cell reads what
+    the points the grid rounds into it read, edges and corners included (a colour when the
+    tile overlaps the cell with positive area, plain floor when the coloured tiles do not cover
+    it). A tile of zero width is refused.
     """
     if boundary not in ("closed", "interior"):
         raise ProblemAbstractionError(f"boundary must be 'closed' or 'interior', got {boundary!r}")
@@ -178,21 +282,17 @@ def observation_map(
     lo, hi, sub = _position_subgrid(grid, dims)
     sensor = problem.sensor
     if isinstance(sensor, TileSensor):
-        k = sensor.n_observations
-        h = np.zeros((len(lo), k), dtype=bool)
-        coloured = []
-        for box, colour in sensor.tiles:
-            if not 0 <= colour < k:
-                raise ProblemAbstractionError(f"tile colour index {colour} out of range")
-            if boundary == "closed":
-                h[:, colour] |= _meets(lo, hi, box)
-            else:
-                h[:, colour] |= _overlaps(lo, hi, box)
-            if colour != 0:
-                coloured.append(box)
-        slack = _COVER_SLACK if boundary == "closed" else 0.0
-        h[:, 0] |= ~_covered(lo - slack, hi + slack, coloured)
+        check_tiles(sensor)
         names = tuple(sensor.colours)
+        if boundary == "interior":
+            if len(dims) != 2:
+                raise ProblemAbstractionError("the tile sensor needs two position dimensions")
+            return _interior_tile_map(sensor, grid, dims)[sub], names
+        h = np.zeros((len(lo), sensor.n_observations), dtype=bool)
+        for box, colour in sensor.tiles:
+            h[:, colour] |= _meets(lo - _COVER_SLACK, hi + _COVER_SLACK, box)
+        coloured = [box for box, colour in sensor.tiles if colour != 0]
+        h[:, 0] |= ~_covered(lo - _COVER_SLACK, hi + _COVER_SLACK, coloured)
     elif isinstance(sensor, NoisyPositionSensor):
         mg = measurement_grid(sensor)
         if mg.dim != len(dims):
@@ -229,16 +329,27 @@ def predicate_map(
     if problem.outside is not None:
         props.add(problem.outside)
     propositions = tuple(sorted(props))
-    lo, hi, sub = _position_subgrid(grid, problem.position_dims)
+    dims = problem.position_dims
+    lo, hi, sub = _position_subgrid(grid, dims)
+    # the floats the grid rounds into a cell, [flo, fhi], besides the closed cell box: a point
+    # satisfies what its cell may satisfy and everything the cell must satisfy
+    flo, fhi = lo.copy(), hi.copy()
+    n = grid.n[list(dims)]
+    idx = (np.arange(len(lo))[:, None] // np.concatenate([[1], np.cumprod(n)[:-1]])) % n
+    for j, d in enumerate(dims):
+        e = rounding_edges(grid, d)
+        a, b = e[:-1].copy(), np.nextafter(e[1:], -np.inf)
+        a[0], b[-1] = lo[:, j].min(), hi[:, j].max()
+        flo[:, j], fhi[:, j] = np.minimum(a[idx[:, j]], lo[:, j]), np.maximum(b[idx[:, j]], hi[:, j])
     may = np.zeros((len(lo), len(propositions)), dtype=bool)
     must = np.zeros_like(may)
     for i, name in enumerate(propositions):
         for box in problem.predicates.get(name, ()):
-            may[:, i] |= _meets(lo, hi, box)
-            must[:, i] |= _inside(lo, hi, box)
+            may[:, i] |= _meets(flo, fhi, box)
+            must[:, i] |= _inside(flo, fhi, box)
     if problem.outside is not None:
         arena = problem.arena()
         i = propositions.index(problem.outside)
-        may[:, i] |= ~_inside(lo, hi, arena)
-        must[:, i] |= ~_meets(lo, hi, arena)
+        may[:, i] |= ~_inside(flo, fhi, arena)
+        must[:, i] |= ~_meets(flo, fhi, arena)
     return propositions, may[sub], must[sub]
