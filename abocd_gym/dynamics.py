@@ -3,9 +3,10 @@
 The dynamics are picklable frozen dataclasses so that their bound methods ``rhs`` and
 ``lipschitz`` can be put into a :class:`synthesis.problem.ControlProblem` and shipped to worker
 processes. The continuous-time model is ``x_dot = rhs(x, u) + w`` with ``|w_i| <= bound_i``;
-:func:`simulate` is the environment's ground truth: a fixed-step classical RK4 over one sampling
-period with ``u`` and ``w`` held constant (a measurable disturbance within the bound, so the grid
-abstraction's over-approximation stays sound).
+:func:`simulate` is the environment's ground truth: the exact solution over one sampling period
+with ``u`` and ``w`` held constant (``flow``: straight lines and circular arcs, in closed form).
+The abstraction integrates the same closed form (``ControlProblem.flow``), so there is no
+integration error between the robot and its abstraction, only the growth bound's spread.
 """
 
 from __future__ import annotations
@@ -45,10 +46,41 @@ class Unicycle:
         out[:, 2] = om
         return out
 
-    def rhs_one(self, x: Sequence[float], u: Sequence[float]) -> tuple[float, ...]:
-        """The right-hand side for one state and input, in plain floats (fast path)."""
-        th = x[2]
-        return (u[0] * math.cos(th), u[0] * math.sin(th), u[1])
+    def flow_one(
+        self, x: Sequence[float], u: Sequence[float], tau: float, w: Sequence[float]
+    ) -> list[float]:
+        """:meth:`flow` for one state, in plain floats (the same formula; fast path)."""
+        turn = (u[1] + w[2]) * tau
+        mid = x[2] + turn / 2
+        h = turn / 2
+        arc = u[0] * tau * (math.sin(h) / h if h != 0 else 1.0)
+        return [x[0] + arc * math.cos(mid) + w[0] * tau, x[1] + arc * math.sin(mid) + w[1] * tau,
+                x[2] + turn]  # fmt: skip
+
+    def flow(self, x: Array, u: Array, tau: float, w: Array | None = None) -> Array:
+        """The exact solution after ``tau`` of ``x_dot = rhs(x, u) + w`` (``u``, ``w`` constant):
+        ``x`` (N, 3), ``u`` (N, 2), ``w`` (N, 3) or ``None`` (no disturbance) -> (N, 3).
+
+        The heading turns at ``Omega = omega + w3``; the position follows the arc
+        ``v tau sinc(Omega tau / 2) (cos, sin)(th + Omega tau / 2)`` (a straight line when
+        ``Omega = 0``) plus ``w tau``. The heading is not wrapped.
+        """
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        u = np.atleast_2d(np.asarray(u, dtype=float))
+        v, om = u[:, 0], u[:, 1]
+        th = x[:, 2]
+        turn = om * tau if w is None else (om + np.atleast_2d(w)[:, 2]) * tau
+        mid = th + turn / 2
+        arc = v * tau * np.sinc(turn / (2 * math.pi))  # np.sinc(z) = sin(pi z) / (pi z)
+        out = np.empty((max(len(x), len(u)), 3))
+        out[:, 0] = x[:, 0] + arc * np.cos(mid)
+        out[:, 1] = x[:, 1] + arc * np.sin(mid)
+        out[:, 2] = th + turn
+        if w is not None:
+            ww = np.atleast_2d(np.asarray(w, dtype=float))
+            out[:, 0] += ww[:, 0] * tau
+            out[:, 1] += ww[:, 1] * tau
+        return out
 
     def lipschitz(self, u: Array) -> Array:
         """Growth-bound matrix ``L(u)`` (N, 3, 3): ``|d f_i / d x_j|`` bounded over the state space
@@ -77,9 +109,18 @@ class PointRobot:
         u = np.atleast_2d(np.asarray(u, dtype=float))
         return np.broadcast_to(u[:, :2], (max(len(x), len(u)), 2)).copy()
 
-    def rhs_one(self, x: Sequence[float], u: Sequence[float]) -> tuple[float, ...]:
-        """The right-hand side for one state and input, in plain floats (fast path)."""
-        return (u[0], u[1])
+    def flow_one(
+        self, x: Sequence[float], u: Sequence[float], tau: float, w: Sequence[float]
+    ) -> list[float]:
+        """:meth:`flow` for one state, in plain floats (fast path)."""
+        return [x[0] + (u[0] + w[0]) * tau, x[1] + (u[1] + w[1]) * tau]
+
+    def flow(self, x: Array, u: Array, tau: float, w: Array | None = None) -> Array:
+        """The exact solution after ``tau``: ``x + (u + w) tau`` ((N, 2) arrays, ``w`` optional)."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        u = np.atleast_2d(np.asarray(u, dtype=float))[:, :2]
+        step = u if w is None else u + np.atleast_2d(np.asarray(w, dtype=float))[:, :2]
+        return x + step * tau
 
     def lipschitz(self, u: Array) -> Array:
         """Growth-bound matrix (N, 2, 2): zero (the flow does not depend on the state)."""
@@ -106,62 +147,18 @@ def wrap_angle(th: Array | float) -> Array | float:
     return (np.asarray(th) + math.pi) % (2 * math.pi) - math.pi
 
 
-def _simulate_one(
-    dynamics: Dynamics, x: Array, u: Array, w: Array, h: float, substeps: int
-) -> Array:
-    """RK4 of one state in plain floats (the same arithmetic as the batched path)."""
-    uu = [float(v) for v in u]
-    ww = [float(v) for v in w]
-    z = [float(v) for v in x]
-    n = len(z)
-    f = dynamics.rhs_one
-    rng = range(n)
-    for _ in range(substeps):
-        d0 = f(z, uu)
-        k0 = [d0[i] + ww[i] for i in rng]
-        d1 = f([z[i] + 0.5 * h * k0[i] for i in rng], uu)
-        k1 = [d1[i] + ww[i] for i in rng]
-        d2 = f([z[i] + 0.5 * h * k1[i] for i in rng], uu)
-        k2 = [d2[i] + ww[i] for i in rng]
-        d3 = f([z[i] + h * k2[i] for i in rng], uu)
-        k3 = [d3[i] + ww[i] for i in rng]
-        z = [z[i] + (h / 6.0) * (k0[i] + 2.0 * k1[i] + 2.0 * k2[i] + k3[i]) for i in rng]
-    for i in dynamics.periodic:
-        z[i] = wrap_angle(z[i])
-    return np.asarray(z, dtype=float)
-
-
-def simulate(
-    dynamics: Dynamics,
-    x: Array,
-    u: Array,
-    w: Array,
-    tau: float,
-    substeps: int = 20,
-) -> Array:
-    """One sampling period of ``x_dot = rhs(x, u) + w`` with ``u``, ``w`` constant.
-
-    Classical fixed-step RK4 with ``substeps`` steps of ``tau / substeps``; periodic dimensions
-    are wrapped into ``[-pi, pi)`` at the end. Works on one state (n,) or a batch (N, n).
-    """
+def simulate(dynamics: Dynamics, x: Array, u: Array, w: Array, tau: float) -> Array:
+    """One sampling period of ``x_dot = rhs(x, u) + w`` with ``u``, ``w`` constant: the exact
+    solution (``dynamics.flow``); periodic dimensions are wrapped into ``[-pi, pi)``. Works on
+    one state (n,) or a batch (N, n)."""
     x = np.asarray(x, dtype=float)
-    h = float(tau) / int(substeps)
     if x.ndim == 1 and np.ndim(u) == 1 and np.ndim(w) == 1:
-        return _simulate_one(dynamics, x, u, w, h, int(substeps))
-    single = x.ndim == 1
-    xs = np.atleast_2d(x).copy()
-    us = np.atleast_2d(np.asarray(u, dtype=float))
-    ws = np.atleast_2d(np.asarray(w, dtype=float))
-
-    def f(z: Array) -> Array:
-        return dynamics.rhs(z, us) + ws
-
-    for _ in range(int(substeps)):
-        k0 = f(xs)
-        k1 = f(xs + 0.5 * h * k0)
-        k2 = f(xs + 0.5 * h * k1)
-        k3 = f(xs + h * k2)
-        xs = xs + (h / 6.0) * (k0 + 2.0 * k1 + 2.0 * k2 + k3)
+        z = dynamics.flow_one([float(v) for v in x], [float(v) for v in u], float(tau),
+                              [float(v) for v in w])  # fmt: skip
+        for i in dynamics.periodic:
+            z[i] = wrap_angle(z[i])
+        return np.asarray(z, dtype=float)
+    out = dynamics.flow(x, u, float(tau), np.atleast_2d(np.asarray(w, dtype=float)))
     for i in dynamics.periodic:
-        xs[:, i] = wrap_angle(xs[:, i])
-    return xs[0] if single else xs
+        out[:, i] = wrap_angle(out[:, i])
+    return out[0] if x.ndim == 1 else out

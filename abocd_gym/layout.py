@@ -65,7 +65,6 @@ ROBOT_KEYS: dict[str, type | tuple[type, ...]] = {
     "tau": (int, float),  # sampling time (s)
     "disturbance": list,  # bound on |w_i| per state dimension
     "eta": list,  # default abstraction resolution per state dimension
-    "substeps": int,  # RK4 steps per sampling period of the true simulator
     "episode_length": int,  # steps before truncation
     "heading_lattice": bool,  # unicycle: turns are exact multiples of eta[2], heading undisturbed
     "inputs": list,  # names of the robot's inputs to offer, in action order

@@ -112,6 +112,9 @@ class FiniteSystem:
         """A SHA-256 over everything that defines the system (for controller files)."""
         h = hashlib.sha256()
         h.update(f"{self.n_states},{self.n_inputs},{','.join(self.propositions)}".encode())
+        dynamics = (self.meta or {}).get("dynamics")
+        if dynamics is not None:  # the robot's step the abstraction covers (problem_abstraction)
+            h.update(f"dynamics:{dynamics}".encode())
         for a in (
             self.succ_ptr,
             self.succ_idx,

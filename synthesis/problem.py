@@ -18,6 +18,8 @@ RHS = Callable[[Array, Array], Array]
 """Vectorised right-hand side ``f(x, u) -> x_dot``; ``x`` is (N, n), ``u`` is (N, m)."""
 Lipschitz = Callable[[Array], Array]
 """Vectorised Lipschitz matrix ``L(u) -> (N, n, n)`` of the right-hand side (growth bounds)."""
+Flow = Callable[[Array, Array, float], Array]
+"""Vectorised exact sampled solution ``flow(x, u, tau) -> x(tau)`` of ``x_dot = rhs(x, u)``."""
 
 
 @dataclass(frozen=True)
@@ -109,6 +111,12 @@ class ControlProblem:
     outside ``[state_lb, state_ub]`` in the position coordinates (leaving the arena is a
     violation). ``eta`` is the default abstraction resolution.
 
+    ``flow``, when given, is the exact solution of the undisturbed dynamics over ``tau`` (the
+    robot's own step, in closed form): the abstraction integrates with it, so the growth bound
+    is the only over-approximation. Without it the abstraction integrates ``rhs`` with RK4 in
+    ``integration_steps`` steps (SCOTS's semantics: sound up to RK4's error, which has no term in
+    the growth bound). :attr:`integration` names which; it is part of the abstraction's digest.
+
     ``lattice_dims`` are dimensions whose value at every sampling instant lies exactly on the
     abstraction grid's cell centres (a heading that only changes by whole grid steps and has no
     disturbance): the start region and the dynamics keep it there, so the abstraction may start
@@ -136,6 +144,12 @@ class ControlProblem:
     lattice_dims: tuple[int, ...] = ()
     lattice_tolerance: float = 1e-9
     extra: dict[str, object] = field(default_factory=dict)
+    flow: Flow | None = None
+
+    @property
+    def integration(self) -> str:
+        """``"exact"`` (``flow``) or ``"rk4:<steps>"``: how the abstraction integrates."""
+        return "exact" if self.flow is not None else f"rk4:{int(self.integration_steps)}"
 
     @property
     def state_dim(self) -> int:

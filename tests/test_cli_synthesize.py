@@ -246,11 +246,12 @@ def test_load_refined_controller_checks_the_problem(synthesized, tmp_path):
 
     ctrl, _ = synthesized
     env = gym.make(ENV)
-    assert load_refined_controller(ctrl, env, check_digest=True).mealy.n_states >= 1
+    assert load_refined_controller(ctrl, env).mealy.n_states >= 1
     other = gym.make(ENV, layout=str(_unreachable_pickup_layout(tmp_path)))
-    load_refined_controller(ctrl, other)  # same name and formula: only the digest tells
+    # same name and formula: only the digest tells, and it is checked by default
     with pytest.raises(ControllerFileError, match="abstraction"):
-        load_refined_controller(ctrl, other, check_digest=True)
+        load_refined_controller(ctrl, other)
+    load_refined_controller(ctrl, other, check_digest=False)  # the caller's own risk
     with pytest.raises(ControllerFileError, match="problem|synthesized for"):
         load_refined_controller(ctrl, gym.make("ABoCD-Tiles-v0"))
     with pytest.raises(ControllerFileError, match="formula"):

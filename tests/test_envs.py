@@ -283,18 +283,30 @@ def test_extreme_disturbance_sits_on_the_bound() -> None:
 def test_unicycle_simulation_matches_the_exact_arc() -> None:
     x0 = np.array([1.0, 2.0, 0.3])
     v, om, tau = 0.25, math.pi / 4, 1.0
-    x = simulate(Unicycle(), x0, np.array([v, om]), np.zeros(3), tau, 10)
+    x = simulate(Unicycle(), x0, np.array([v, om]), np.zeros(3), tau)
     th1 = x0[2] + om * tau
     exact = [
         x0[0] + v / om * (math.sin(th1) - math.sin(x0[2])),
         x0[1] - v / om * (math.cos(th1) - math.cos(x0[2])),
         th1,
     ]
-    assert np.allclose(x, exact, atol=1e-7)
+    assert np.allclose(x, exact, rtol=0, atol=1e-14)  # the closed form, not an integrator
     batch = simulate(
         Unicycle(), np.tile(x0, (3, 1)), np.tile([v, om], (3, 1)), np.zeros((3, 3)), tau
     )
-    assert np.allclose(batch, exact, atol=1e-7)
+    assert np.allclose(batch, exact, rtol=0, atol=1e-14)
+    # a disturbed turn rate bends the arc; a straight move (Omega = 0) is the sinc limit
+    w = np.array([0.01, -0.02, 0.05])
+    z = simulate(Unicycle(), x0, np.array([v, om]), w, tau)
+    om2 = om + w[2]
+    assert np.allclose(
+        z,
+        [x0[0] + v / om2 * (math.sin(x0[2] + om2) - math.sin(x0[2])) + w[0],
+         x0[1] - v / om2 * (math.cos(x0[2] + om2) - math.cos(x0[2])) + w[1], x0[2] + om2],
+        rtol=0, atol=1e-14,
+    )  # fmt: skip
+    s = simulate(Unicycle(), x0, np.array([v, 0.0]), np.zeros(3), tau)
+    assert np.allclose(s, [x0[0] + v * math.cos(0.3), x0[1] + v * math.sin(0.3), 0.3], atol=1e-15)
     # heading wraps into [-pi, pi)
     y = simulate(Unicycle(), np.array([0, 0, 3.0]), np.array([0, 1.0]), np.zeros(3), 1.0)
     assert -math.pi <= y[2] < math.pi

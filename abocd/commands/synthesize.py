@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 import time
 from importlib import resources
@@ -120,8 +121,10 @@ def make_problem(
     layout: str | None,
     eta: list[float] | None,
     env_kwargs: dict[str, Any] | None = None,
+    eta_from: str = "--eta",
 ) -> tuple[Any, Any]:
-    """``(env, problem)`` for ``env_id`` (with ``layout``), eta replaced when given."""
+    """``(env, problem)`` for ``env_id`` (with ``layout``), eta replaced when given
+    (``eta_from`` names where it came from, for the error message)."""
     import gymnasium
 
     import abocd_gym  # noqa: F401  (registers the environments)
@@ -129,6 +132,8 @@ def make_problem(
     kwargs: dict[str, Any] = dict(env_kwargs or {})
     if layout is not None:
         kwargs["layout"] = layout
+        if Path(layout).is_dir():
+            raise InputError(f"--layout {layout} is a directory, not a layout file")
     try:
         env = gymnasium.make(env_id, **kwargs)
     except gymnasium.error.Error as exc:
@@ -141,11 +146,11 @@ def make_problem(
         env.close()
         raise InputError(f"environment {env_id!r} poses no control_problem")
     if eta is not None:
-        if len(eta) != problem.state_dim or any(not e > 0 for e in eta):
+        if len(eta) != problem.state_dim or any(not (math.isfinite(e) and e > 0) for e in eta):
             env.close()
             raise InputError(
-                f"--eta needs {problem.state_dim} positive values (one per state dimension), "
-                f"got {eta}"
+                f"{eta_from} needs {problem.state_dim} positive finite values (one per state "
+                f"dimension of {env_id}), got {list(eta)}"
             )
         problem = dataclasses.replace(problem, eta=tuple(float(e) for e in eta))
     return env, problem
@@ -190,10 +195,13 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
     if args.timeout is not None and not args.timeout > 0:
         raise InputError(f"--timeout must be positive, got {args.timeout}")
     out = Path(args.out)
-    if not out.parent.is_dir():
-        raise InputError(f"directory of --out {out} does not exist")
-    if args.report and not Path(args.report).parent.is_dir():
-        raise InputError(f"directory of --report {args.report} does not exist")
+    for flag, target in (("--out", out), ("--report", args.report)):
+        if target is None:
+            continue
+        if Path(target).is_dir():
+            raise InputError(f"{flag} {target} is a directory; give a file name")
+        if not Path(target).parent.is_dir():
+            raise InputError(f"directory of {flag} {target} does not exist")
 
     t_start = time.perf_counter()
     layout = args.layout

@@ -60,6 +60,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
     from synthesis.certificate import certify
     from synthesis.controller.file_format import load_controller
+    from synthesis.controller.load import stored_abstraction
 
     con = console(args.quiet)
     cf = load_controller(args.file, verify_checksum=not args.no_checksum)
@@ -76,7 +77,11 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
             f"(sha256 {stored_hash[:12]} -> {current_hash[:12]})"
         )
     env_kwargs = args.env_kwargs if args.env_kwargs is not None else cf.problem.get("env_kwargs")
-    env, problem = make_problem(env_id, layout, cf.problem.get("eta"), env_kwargs)
+    eta, options = stored_abstraction(cf)
+    env, problem = make_problem(
+        env_id, layout, None if eta is None else list(eta), env_kwargs,
+        eta_from=f"the controller file's eta (made for {cf.problem.get('env_id')})",
+    )  # fmt: skip
     env.close()
     if cf.formula != problem.formula:
         verdict["reason"] = (
@@ -84,7 +89,7 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
         )
         return EXIT_FAIL, verdict
     con.print(f"[bold]abstraction[/] of {problem.name} (eta={tuple(problem.eta)}) ...")
-    system = abstract(problem, not args.quiet, cf.problem.get("abstraction_options"))
+    system = abstract(problem, not args.quiet, options)
     digest = system.digest()
     verdict["system_digest"] = digest
     if digest != cf.system_digest:

@@ -27,7 +27,6 @@ ROBOT_DEFAULTS: dict[str, dict[str, Any]] = {
         "tau": 1.0,
         "disturbance": [0.01, 0.01, 0.02],
         "eta": [0.25, 0.25, math.pi / 4],
-        "substeps": 10,
         "episode_length": 300,
         "heading_lattice": False,
         "inputs": ["forward", "forward_left", "forward_right", "turn_left", "turn_right"],
@@ -37,7 +36,6 @@ ROBOT_DEFAULTS: dict[str, dict[str, Any]] = {
         "tau": 1.0,
         "disturbance": [0.01, 0.01],
         "eta": [0.5, 0.5],
-        "substeps": 10,
         "episode_length": 100,
     },
 }
@@ -99,10 +97,11 @@ class TilesEnv(gym.Env):
     The default robot is a unicycle, ``x_dot = v cos(th) + w1``, ``y_dot = v sin(th) + w2``,
     ``th_dot = omega + w3`` with ``|w_i| <= disturbance[i]``; a point robot
     ``x_dot = u + w`` is the small variant. Each step holds one input of a finite set for the
-    sampling time ``tau`` and integrates with fixed-step RK4. The disturbance is drawn uniformly
-    in its bound at every step (``disturbance_mode="extreme"``: each component at +-bound) and
-    held for the step. With ``heading_lattice=True`` (the default layout) the unicycle turns by
-    exact quarter turns: ``omega * tau`` is a whole number of heading cells, the heading carries
+    sampling time ``tau`` and moves by the exact solution (lines and circular arcs, the closed
+    form the abstraction integrates with). The disturbance is drawn uniformly in its bound at
+    every step (``disturbance_mode="extreme"``: each component at +-bound) and held for the
+    step. With ``heading_lattice=True`` (the default layout) the unicycle turns by exact quarter
+    turns: ``omega * tau`` is a whole number of heading cells, the heading carries
     no disturbance (``w3 = 0``) and is kept on its lattice, and the position is disturbed.
 
     The default task is ``G !obstacle & G F pickup & G F dropoff``: never touch an obstacle or
@@ -216,7 +215,6 @@ class TilesEnv(gym.Env):
         shaping: float = 0.0,
         shaping_gamma: float = 0.99,
         success_visits: int = 2,
-        substeps: int | None = None,
         heading_lattice: bool | None = None,
         render_mode: str | None = None,
     ) -> None:
@@ -237,17 +235,18 @@ class TilesEnv(gym.Env):
         self.model = model
         self.dynamics: Dynamics = make_dynamics(model)
         n = self.dynamics.state_dim
-        self.tau = float(pick("tau", tau))
-        self.speed = float(pick("speed", speed))
-        self.turn_rate = float(pick("turn_rate", turn_rate)) if model == "unicycle" else 0.0
-        self.substeps = int(pick("substeps", substeps))
+        self.tau = _finite(pick("tau", tau), "tau")
+        self.speed = _finite(pick("speed", speed), "speed")
+        self.turn_rate = (
+            _finite(pick("turn_rate", turn_rate), "turn_rate") if model == "unicycle" else 0.0
+        )
         self.episode_length = int(pick("episode_length", episode_length))
         self.disturbance = _per_dim(pick("disturbance", disturbance), n, "disturbance")
         self.eta = _per_dim(pick("eta", eta), n, "eta")
         if not self.tau > 0:
             raise ValueError(f"tau must be positive, got {self.tau}")
-        if self.substeps < 1:
-            raise ValueError(f"substeps must be >= 1, got {self.substeps}")
+        if np.any(self.eta <= 0):
+            raise ValueError(f"eta must be positive, got {self.eta.tolist()}")
         if self.episode_length < 1:
             raise ValueError(f"episode_length must be >= 1, got {self.episode_length}")
         if np.any(self.disturbance < 0):
@@ -305,14 +304,16 @@ class TilesEnv(gym.Env):
             self.sensor: TileSensor | NoisyPositionSensor = self._colour_sensor
             self.observation_space = spaces.Discrete(len(self.layout.colours))
         else:
-            eps = float(lay_sensor.get("epsilon", SENSOR_DEFAULTS["epsilon"]))
-            eps = eps if epsilon is None else float(epsilon)
+            eps = lay_sensor.get("epsilon", SENSOR_DEFAULTS["epsilon"])
+            eps = _finite(eps if epsilon is None else epsilon, "epsilon")
             if eps < 0:
                 raise ValueError(f"epsilon must be >= 0, got {eps}")
             m_eta = measurement_eta
             if m_eta is None:
                 m_eta = lay_sensor.get("measurement_eta", SENSOR_DEFAULTS["measurement_eta"])
             m_eta = _per_dim(m_eta, 2, "measurement_eta")
+            if np.any(m_eta <= 0):
+                raise ValueError(f"measurement_eta must be positive, got {m_eta.tolist()}")
             m_lo = np.asarray(arena.lo) - eps
             m_hi = np.asarray(arena.hi) + eps
             # grid bounds whose cells (centred at multiples of eta) cover every measurement
@@ -360,6 +361,7 @@ class TilesEnv(gym.Env):
             input_names=self.input_names,
             rhs=self.dynamics.rhs,
             lipschitz=self.dynamics.lipschitz,
+            flow=self.dynamics.flow,
             tau=self.tau,
             disturbance=tuple(float(v) for v in self.disturbance),
             sensor=self.sensor,
@@ -375,7 +377,6 @@ class TilesEnv(gym.Env):
                 "robot": self.model,
                 "sensor": self.sensor_kind,
                 "episode_length": self.episode_length,
-                "substeps": self.substeps,
                 # the sensor reads half-open tiles, so the "interior" observation map is exact
                 "observation_boundary": "interior",
             },
@@ -410,7 +411,7 @@ class TilesEnv(gym.Env):
     def step(self, action: Any):
         a = self._check_action(action)
         w = self._draw_disturbance()
-        self.state = simulate(self.dynamics, self.state, self.inputs[a], w, self.tau, self.substeps)
+        self.state = simulate(self.dynamics, self.state, self.inputs[a], w, self.tau)
         if self.heading_lattice:  # quarter turns are exact: keep the heading on its lattice
             e = self.eta[2]
             self.state[2] = wrap_angle(float(np.round(self.state[2] / e) * e))
@@ -511,8 +512,24 @@ class TilesEnv(gym.Env):
         }
 
 
+def _finite(value: Any, what: str) -> float:
+    """``float(value)``; ``ValueError`` naming ``what`` unless it is a finite number."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{what} must be a finite number, got {v}")
+    return v
+
+
 def _per_dim(value: float | Sequence[float], n: int, what: str) -> Array:
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    try:
+        arr = np.atleast_1d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be a number or a list of numbers, got {value!r}") from None
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{what} must be finite, got {arr.tolist()}")
     if arr.size == 1:
         arr = np.full(n, float(arr[0]))
     if arr.shape != (n,):

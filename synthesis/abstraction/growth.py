@@ -71,3 +71,75 @@ def closed_form_growth_bound(fn: GrowthBound) -> GrowthBound:
         return out
 
     return radius_post
+
+
+def _metzler(lipschitz: Callable[[Array], Array], u: Array, n: int) -> Array:
+    L = np.array(lipschitz(np.asarray(u, dtype=float)), dtype=float, copy=True)
+    if L.ndim != 3 or L.shape[1:] != (n, n):
+        raise ValueError(f"lipschitz(u) must return shape (N, {n}, {n}), got {L.shape}")
+    if not np.all(np.isfinite(L)):
+        raise ValueError("lipschitz(u) returned a non-finite entry")
+    off = ~np.eye(n, dtype=bool)
+    L[:, off] = np.abs(L[:, off])
+    return L
+
+
+def exponential_bounds(L: Array, tau: float, order: int = 8) -> tuple[Array, Array]:
+    """Entrywise upper bounds ``(A, B)`` of ``e^{L tau}`` and ``int_0^tau e^{L s} ds`` for Metzler
+    matrices ``L`` (N, n, n) (off-diagonal entries >= 0), validated: the Taylor series to
+    ``order`` plus a bound of its remainder (zero when ``L`` is nilpotent of lower order).
+
+    With ``c = max(0, -min diag L)`` and ``M = L + c I >= 0``: ``e^{L t} = e^{-c t} e^{M t}``,
+    every term of ``e^{M t}``'s series is >= 0, and an entry of the remainder after ``order``
+    terms is at most ``|| (M t)^(order+1) ||_inf / (order+1)! * e^{||M t||_inf}``.
+    """
+    N, n, _ = L.shape
+    c = np.maximum(0.0, -np.min(np.diagonal(L, axis1=1, axis2=2), axis=1))
+    M = (L + c[:, None, None] * np.eye(n)) * tau
+    eye = np.broadcast_to(np.eye(n), (N, n, n))
+    term = eye.copy()
+    A = eye.copy()  # sum_k M^k / k!
+    B = eye.copy()  # sum_k M^k / (k+1)!   (times tau: the integral)
+    for k in range(1, order + 1):
+        term = term @ M / k
+        A = A + term
+        B = B + term / (k + 1)
+    nxt = term @ M / (order + 1)  # (M)^(order+1) / (order+1)!
+    norm = np.abs(M).sum(axis=2).max(axis=1)
+    rest = np.abs(nxt).sum(axis=2).max(axis=1) * np.exp(norm)
+    A = A + rest[:, None, None]
+    B = B + rest[:, None, None]
+    return np.exp(-c * tau)[:, None, None] * A, tau * B
+
+
+def validated_growth_bound(
+    lipschitz: Callable[[Array], Array],
+    w: Sequence[float] | Array,
+    tau: float,
+    *,
+    rounding: float = 1e-12,
+) -> GrowthBound:
+    """The growth bound ``r' = e^{L(u) tau} r + int_0^tau e^{L(u) s} ds w`` with the matrix
+    exponential bounded from above (:func:`exponential_bounds`), not integrated: it covers the
+    exact solutions of ``x_dot = f(x, u) + w`` whatever ``L`` is. ``rounding`` (relative to
+    ``1 + |x|`` and to ``r'``) covers floating-point rounding in the post and the robot.
+    The input rows are grouped, so ``L`` is expanded once per distinct input.
+    """
+    if not tau > 0 or not np.isfinite(tau):
+        raise ValueError(f"validated_growth_bound needs a finite tau > 0 (tau={tau})")
+    w_arr = np.asarray(w, dtype=float)
+    if np.any(w_arr < 0) or not np.all(np.isfinite(w_arr)):
+        raise ValueError(f"disturbance bound must be finite and >= 0, got {tuple(w_arr)}")
+
+    def radius_post(r: Array, x: Array, u: Array) -> Array:
+        r = np.asarray(r, dtype=float)
+        u = np.asarray(u, dtype=float).reshape(len(r), -1)
+        n = r.shape[1]
+        uniq, inv = np.unique(u, axis=0, return_inverse=True)
+        A, B = exponential_bounds(_metzler(lipschitz, uniq, n), tau)
+        inv = inv.reshape(-1)
+        out = np.einsum("kij,kj->ki", A[inv], r) + (B @ w_arr)[inv]
+        out = out * (1 + rounding) + rounding * (1 + np.abs(np.asarray(x, dtype=float)))
+        return out
+
+    return radius_post

@@ -232,7 +232,9 @@ def _covered_half_open(lo: Array, hi: Array, tiles: list[Box]) -> bool:
     for a0, b0 in zip(cuts[0][:-1], cuts[0][1:], strict=True):
         for a1, b1 in zip(cuts[1][:-1], cuts[1][1:], strict=True):
             # the elementary box [a, b) is covered iff one tile contains all of it
-            if not np.any((tl[:, 0] <= a0) & (th[:, 0] >= b0) & (tl[:, 1] <= a1) & (th[:, 1] >= b1)):
+            if not np.any(
+                (tl[:, 0] <= a0) & (th[:, 0] >= b0) & (tl[:, 1] <= a1) & (th[:, 1] >= b1)
+            ):
                 return False
     return True
 
@@ -340,7 +342,10 @@ def predicate_map(
         e = rounding_edges(grid, d)
         a, b = e[:-1].copy(), np.nextafter(e[1:], -np.inf)
         a[0], b[-1] = lo[:, j].min(), hi[:, j].max()
-        flo[:, j], fhi[:, j] = np.minimum(a[idx[:, j]], lo[:, j]), np.maximum(b[idx[:, j]], hi[:, j])
+        flo[:, j], fhi[:, j] = (
+            np.minimum(a[idx[:, j]], lo[:, j]),
+            np.maximum(b[idx[:, j]], hi[:, j]),
+        )
     may = np.zeros((len(lo), len(propositions)), dtype=bool)
     must = np.zeros_like(may)
     for i, name in enumerate(propositions):

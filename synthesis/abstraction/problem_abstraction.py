@@ -1,10 +1,12 @@
 """From a :class:`ControlProblem` to the finite abstract system of the paper (Sec. 4).
 
 The transition relation is the SCOTS-style grid abstraction of
-:mod:`synthesis.abstraction.relation`: the nominal post ``x_dot = rhs(x, u)`` integrated with RK4,
-the disturbance ``|w_i| <= disturbance[i]`` and the cell spread handled by the general Lipschitz
-growth bound. Leaving the arena (in the position coordinates) takes a pair out of domain: the input
-is not enabled there.
+:mod:`synthesis.abstraction.relation`: the nominal post is the problem's exact ``flow`` (the
+robot's own step in closed form) or, without one, ``x_dot = rhs(x, u)`` integrated with RK4; the
+disturbance ``|w_i| <= disturbance[i]`` and the cell spread are handled by the Lipschitz growth
+bound with a validated matrix exponential
+(:func:`synthesis.abstraction.growth.validated_growth_bound`). Leaving the arena (in the position
+coordinates) takes a pair out of domain: the input is not enabled there.
 
 The observation map ``H^`` and the predicate map are non-deterministic, computed from the closed
 cell boxes (Thm. 2): a cell produces every observation some point of it can produce, and may
@@ -22,8 +24,8 @@ import numpy as np
 
 from synthesis.abstraction.errors import ProblemAbstractionError
 from synthesis.abstraction.grid import UniformGrid
-from synthesis.abstraction.growth import lipschitz_growth_bound
-from synthesis.abstraction.integrate import rk4_post
+from synthesis.abstraction.growth import validated_growth_bound
+from synthesis.abstraction.integrate import PostMap, rk4_post
 from synthesis.abstraction.maps import observation_map, predicate_map
 from synthesis.abstraction.relation import Abstraction, abstract
 from synthesis.finite_system import FiniteSystem
@@ -62,6 +64,35 @@ class ProblemAbstraction:
         sys.meta["expand_seconds"] = time.perf_counter() - t
         sys.validate()
         return sys
+
+
+def problem_post(problem: ControlProblem) -> PostMap:
+    """The nominal sampled post ``x -> x(tau)``: ``problem.flow`` (exact) when given, else RK4
+    of ``problem.rhs`` in ``problem.integration_steps`` steps (``problem.integration``)."""
+    tau = float(problem.tau)
+    if not (np.isfinite(tau) and tau > 0):
+        raise ProblemAbstractionError(f"tau must be a finite positive number, got {tau}")
+    flow = problem.flow
+    if flow is None:
+        return rk4_post(problem.rhs, tau, int(problem.integration_steps))
+
+    def post(x: Array, u: Array) -> Array:
+        return np.asarray(flow(np.asarray(x, dtype=float), np.asarray(u, dtype=float), tau))
+
+    return post
+
+
+def dynamics_key(problem: ControlProblem) -> str:
+    """Every parameter of the robot's step that the abstraction was built for, as one line (it
+    goes into the digest: the same grid maps for another integration, sampling time, input set,
+    disturbance or robot model are another abstraction)."""
+    model = problem.extra.get("robot", problem.rhs.__qualname__)
+    return (
+        f"model={model};integration={problem.integration};tau={float(problem.tau)!r};"
+        f"inputs={[[float(c) for c in u] for u in problem.inputs]!r};"
+        f"disturbance={[float(v) for v in problem.disturbance]!r};"
+        f"lattice={list(problem.lattice_dims)}:{float(problem.lattice_tolerance)!r}"
+    )
 
 
 def problem_grid(
@@ -166,9 +197,8 @@ def build_problem_abstraction(
         raise ProblemAbstractionError(
             f"disturbance has {len(problem.disturbance)} entries, the state {n}"
         )
-    steps = int(problem.integration_steps)
-    post = rk4_post(problem.rhs, problem.tau, steps)
-    radius = lipschitz_growth_bound(problem.lipschitz, problem.disturbance, problem.tau, steps)
+    post = problem_post(problem)
+    radius = validated_growth_bound(problem.lipschitz, problem.disturbance, problem.tau)
     dom_lo = np.full(n, np.nan)
     dom_hi = np.full(n, np.nan)
     for d in problem.position_dims:
@@ -194,6 +224,8 @@ def build_problem_abstraction(
         raise ProblemAbstractionError(f"no cell meets the start region {problem.start}")
     meta: dict[str, object] = {
         "problem": problem.name,
+        "dynamics": dynamics_key(problem),
+        "integration": problem.integration,
         "eta": tuple(float(v) for v in grid.eta),
         "grid_cells": tuple(int(v) for v in grid.n),
         "n_transitions": abs_.n_transitions,

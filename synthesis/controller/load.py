@@ -7,13 +7,67 @@ This module reads only attributes of the environment object (``unwrapped.control
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from typing import Any
 
 from synthesis.controller.file_format import ControllerFile, ControllerFileError, load_controller
 from synthesis.controller.refinement import RefinedController, refined_controller_for
 
-__all__ = ["load_refined_controller", "check_against_problem"]
+__all__ = ["load_refined_controller", "check_against_problem", "stored_abstraction"]
+
+#: The keyword arguments of the abstraction a controller file may store, and their values.
+ABSTRACTION_OPTIONS: dict[str, tuple[str, ...]] = {"observation_boundary": ("closed", "interior")}
+
+
+def stored_abstraction(cf: ControllerFile) -> tuple[tuple[float, ...] | None, dict[str, Any]]:
+    """``(eta, abstraction_options)`` stored in ``cf``, checked: ``ControllerFileError`` (one
+    line, naming the field) for an edited or malformed field."""
+    where = cf.path
+    eta = cf.problem.get("eta")
+    if eta is not None:
+        ok = (
+            isinstance(eta, list)
+            and eta
+            and all(
+                isinstance(v, int | float)
+                and not isinstance(v, bool)
+                and math.isfinite(v)
+                and v > 0
+                for v in eta
+            )
+        )
+        if not ok:
+            raise ControllerFileError(
+                f"{where}: problem.eta must be a list of positive finite numbers, got {eta!r}"
+            )
+        eta = tuple(float(v) for v in eta)
+    options = cf.problem.get("abstraction_options")
+    if options is None:
+        options = {}
+    if not isinstance(options, dict):
+        raise ControllerFileError(
+            f"{where}: problem.abstraction_options must be an object, got {options!r}"
+        )
+    for key, value in options.items():
+        if key not in ABSTRACTION_OPTIONS:
+            raise ControllerFileError(
+                f"{where}: unknown problem.abstraction_options key {key!r}; known: "
+                f"{', '.join(ABSTRACTION_OPTIONS)}"
+            )
+        if value not in ABSTRACTION_OPTIONS[key]:
+            raise ControllerFileError(
+                f"{where}: problem.abstraction_options.{key} = {value!r}; expected one of "
+                f"{', '.join(ABSTRACTION_OPTIONS[key])}"
+            )
+    for key in ("env_id", "layout", "name"):
+        value = cf.problem.get(key)
+        if value is not None and not isinstance(value, str):
+            raise ControllerFileError(f"{where}: problem.{key} must be a string, got {value!r}")
+    kwargs = cf.problem.get("env_kwargs")
+    if kwargs is not None and not isinstance(kwargs, dict):
+        raise ControllerFileError(f"{where}: problem.env_kwargs must be an object, got {kwargs!r}")
+    return eta, dict(options)
 
 
 def _env_id(env: Any) -> str | None:
@@ -56,13 +110,16 @@ def load_refined_controller(
     path: str | os.PathLike[str],
     env: Any,
     *,
-    check_digest: bool = False,
+    check_digest: bool = True,
 ) -> RefinedController:
     """The Thm. 1 refinement of the controller saved at ``path``, for ``env``'s robot.
 
-    The result has ``predict`` (Stable-Baselines3 signature), ``reset`` and ``act``. With
-    ``check_digest`` the environment's abstraction is rebuilt (with the eta stored in the file)
-    and must have the file's digest, which takes as long as the abstraction does.
+    The result has ``predict`` (Stable-Baselines3 signature), ``reset`` and ``act``. The
+    environment's abstraction is rebuilt (with the eta stored in the file) and must have the
+    file's digest, so a controller never runs on another floor, robot or sensor than the one it
+    was certified for; this takes as long as the abstraction does. ``check_digest=False`` skips
+    it (only the formula, problem name, environment id and observation count are compared):
+    for a controller whose file was just checked against this very environment.
     """
     problem = getattr(getattr(env, "unwrapped", env), "control_problem", None)
     if problem is None:
@@ -74,11 +131,15 @@ def load_refined_controller(
     if check_digest:
         from synthesis.abstraction.problem_abstraction import abstract_problem
 
-        eta = cf.problem.get("eta")
+        eta, options = stored_abstraction(cf)
         checked = problem
         if eta is not None:
-            checked = dataclasses.replace(problem, eta=tuple(float(v) for v in eta))
-        options = dict(cf.problem.get("abstraction_options") or {})
+            if len(eta) != problem.state_dim:
+                raise ControllerFileError(
+                    f"{cf.path}: the controller's eta has {len(eta)} entries, the environment's "
+                    f"state {problem.state_dim} dimensions"
+                )
+            checked = dataclasses.replace(problem, eta=eta)
         digest = abstract_problem(checked, **options).digest()
         if digest != cf.system_digest:
             raise ControllerFileError(
