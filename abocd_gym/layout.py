@@ -382,6 +382,17 @@ def _pairs(value: Any, what: str) -> tuple[tuple[str, Any], ...]:
     return tuple(value.items())
 
 
+def _number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _tables(data: Mapping[str, Any], key: str) -> list[Mapping[str, Any]]:
+    value = data.get(key, [])
+    if not isinstance(value, list) or not all(isinstance(e, Mapping) for e in value):
+        raise LayoutError(f"[[{key}]] must be an array of tables, got {value!r}")
+    return value
+
+
 def from_dict(data: Mapping[str, Any], source: str | None = None) -> Layout:
     """Build and validate a layout from parsed TOML data."""
     unknown = sorted(set(data) - TOP_KEYS)
@@ -394,6 +405,9 @@ def from_dict(data: Mapping[str, Any], source: str | None = None) -> Layout:
         raise LayoutError("layout has no [arena]")
     if "start" not in data:
         raise LayoutError("layout has no [start]")
+    for key in ("arena", "start", "tiles"):
+        if key in data and not isinstance(data[key], Mapping):
+            raise LayoutError(f"[{key}] must be a table, got {data[key]!r}")
     colours = data.get("colours", ["plain"])
     if not isinstance(colours, list) or not all(isinstance(c, str) for c in colours):
         raise LayoutError(f"colours must be a list of names, got {colours!r}")
@@ -421,8 +435,8 @@ def from_dict(data: Mapping[str, Any], source: str | None = None) -> Layout:
             raise LayoutError("tiles.legend must be a table")
         for k in ("origin", "size"):
             v = t[k]
-            if not isinstance(v, list) or len(v) != 2:
-                raise LayoutError(f"tiles.{k} must be a list of two numbers, got {v!r}")
+            if not isinstance(v, list) or len(v) != 2 or not all(_number(e) for e in v):
+                raise LayoutError(f"tiles.{k} must be a list of two finite numbers, got {v!r}")
         grid = TileGrid(
             origin=(float(t["origin"][0]), float(t["origin"][1])),
             size=(float(t["size"][0]), float(t["size"][1])),
@@ -430,13 +444,13 @@ def from_dict(data: Mapping[str, Any], source: str | None = None) -> Layout:
             rows=tuple(r.replace(" ", "") for r in t["rows"]),
         )
     extra_tiles = []
-    for i, t in enumerate(data.get("tile", [])):
+    for i, t in enumerate(_tables(data, "tile")):
         name = str(t.get("name", f"tile[{i}]"))
         if "colour" not in t:
             raise LayoutError(f"tile {name!r} has no 'colour'")
         extra_tiles.append(Tile(name, _box(t, f"tile {name!r}"), str(t["colour"])))
     regions = []
-    for i, r in enumerate(data.get("region", [])):
+    for i, r in enumerate(_tables(data, "region")):
         name = str(r.get("name", f"region[{i}]"))
         if "proposition" not in r:
             raise LayoutError(f"region {name!r} has no 'proposition'")

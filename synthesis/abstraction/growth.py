@@ -9,6 +9,7 @@ integrating ``r_dot = L(u) r + w`` with the same RK4 as the post map.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -87,29 +88,37 @@ def _metzler(lipschitz: Callable[[Array], Array], u: Array, n: int) -> Array:
 def exponential_bounds(L: Array, tau: float, order: int = 8) -> tuple[Array, Array]:
     """Entrywise upper bounds ``(A, B)`` of ``e^{L tau}`` and ``int_0^tau e^{L s} ds`` for Metzler
     matrices ``L`` (N, n, n) (off-diagonal entries >= 0), validated: the Taylor series to
-    ``order`` plus a bound of its remainder (zero when ``L`` is nilpotent of lower order).
+    ``order`` over ``h = tau / 2^s`` plus a bound of its remainder (zero when ``L`` is nilpotent
+    of lower order), then ``s`` squarings ``A(2h) = A(h)^2``, ``B(2h) = B(h) + A(h) B(h)``.
 
     With ``c = max(0, -min diag L)`` and ``M = L + c I >= 0``: ``e^{L t} = e^{-c t} e^{M t}``,
     every term of ``e^{M t}``'s series is >= 0, and an entry of the remainder after ``order``
-    terms is at most ``|| (M t)^(order+1) ||_inf / (order+1)! * e^{||M t||_inf}``.
+    terms is at most ``|| (M t)^(order+1) ||_inf / (order+1)! * e^{||M t||_inf}``; products of
+    entrywise upper bounds of non-negative matrices are upper bounds of the products.
     """
     N, n, _ = L.shape
     c = np.maximum(0.0, -np.min(np.diagonal(L, axis1=1, axis2=2), axis=1))
-    M = (L + c[:, None, None] * np.eye(n)) * tau
+    M = L + c[:, None, None] * np.eye(n)
+    norm = float(np.abs(M).sum(axis=2).max()) * tau if N else 0.0
+    s = max(0, math.ceil(math.log2(norm / 0.25))) if norm > 0 else 0
+    h = tau / 2**s
+    Mh = M * h
     eye = np.broadcast_to(np.eye(n), (N, n, n))
     term = eye.copy()
-    A = eye.copy()  # sum_k M^k / k!
-    B = eye.copy()  # sum_k M^k / (k+1)!   (times tau: the integral)
+    A = eye.copy()  # sum_k (M h)^k / k!
+    B = eye.copy()  # sum_k (M h)^k / (k+1)!   (times h: the integral)
     for k in range(1, order + 1):
-        term = term @ M / k
+        term = term @ Mh / k
         A = A + term
         B = B + term / (k + 1)
-    nxt = term @ M / (order + 1)  # (M)^(order+1) / (order+1)!
-    norm = np.abs(M).sum(axis=2).max(axis=1)
-    rest = np.abs(nxt).sum(axis=2).max(axis=1) * np.exp(norm)
+    nxt = term @ Mh / (order + 1)  # (M h)^(order+1) / (order+1)!
+    rest = np.abs(nxt).sum(axis=2).max(axis=1) * np.exp(np.abs(Mh).sum(axis=2).max(axis=1))
     A = A + rest[:, None, None]
-    B = B + rest[:, None, None]
-    return np.exp(-c * tau)[:, None, None] * A, tau * B
+    B = h * (B + rest[:, None, None])
+    for _ in range(s):
+        B = B + A @ B
+        A = A @ A
+    return np.exp(-c * tau)[:, None, None] * A, B
 
 
 def validated_growth_bound(
