@@ -1,7 +1,12 @@
 """``abocd synthesize``: abstraction, output-feedback synthesis, certificate, controller file.
 
 Exit status: 0 iff a certified controller was written; 1 when the task is unrealizable, the
-engine gave up (bound or timeout) or the certificate failed; 2 on bad input.
+engine gave up (bound or timeout) or the certificate failed; 2 on bad input; 3 when the memory
+limit was reached or the abstraction would need more ("unknown: memory limit").
+
+``--timeout`` and ``--max-memory`` hold for the whole command (abstraction, automata, engine,
+certificate): it runs in a child process (:func:`synthesis.limits.run_limited`) that is killed
+at the deadline and whose address space is capped.
 """
 
 from __future__ import annotations
@@ -18,6 +23,9 @@ from typing import Any
 EXIT_OK = 0
 EXIT_FAIL = 1
 EXIT_USAGE = 2
+EXIT_MEMORY = 3
+# the engine stops this long before the deadline, so that the report is still written
+_ENGINE_MARGIN_S = 0.5
 
 
 class InputError(ValueError):
@@ -49,9 +57,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="synthesis engine: knowledge (the default: knowledge-breakpoint game) or sat "
         "(bounded synthesis)",
     )
-    p.add_argument(
-        "--timeout", type=float, default=None, metavar="S", help="synthesis time limit (s)"
-    )
+    add_limit_arguments(p)
     p.add_argument(
         "--eta",
         type=float,
@@ -77,6 +83,98 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 # --- shared with ``abocd verify`` -----------------------------------------------------------
+
+
+def _memory_arg(text: str) -> int:
+    from synthesis.limits import parse_memory
+
+    try:
+        return parse_memory(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _timeout_arg(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--timeout {text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"--timeout must be a finite positive number, got {text}")
+    return value
+
+
+def add_limit_arguments(p: argparse.ArgumentParser) -> None:
+    """``--timeout`` and ``--max-memory``: limits of the whole command."""
+    p.add_argument(
+        "--timeout",
+        type=_timeout_arg,
+        default=None,
+        metavar="S",
+        help="wall-clock limit of the whole command in seconds (abstraction, automata, engine, "
+        "certificate); at the limit the verdict is 'unknown: timeout' (exit 1)",
+    )
+    p.add_argument(
+        "--max-memory",
+        type=_memory_arg,
+        default=None,
+        metavar="SIZE",
+        help="memory limit, e.g. 4G or 500M (default: 60%% of the machine's memory, at most 8G); "
+        "beyond it the verdict is 'unknown: memory limit' (exit 3)",
+    )
+
+
+def run_within_limits(
+    command: str, runner: Any, args: argparse.Namespace, report_path: str | None = None
+) -> tuple[int, dict[str, Any] | None]:
+    """``runner(args) -> (code, result)`` in a child process under ``args.timeout`` and
+    ``args.max_memory``; the verdicts of the limits, bad input (exit 2) and controller-file
+    errors are printed here. Returns ``(code, result or None)``."""
+    from synthesis.abstraction.errors import AbstractionTooLarge
+    from synthesis.controller.file_format import ControllerFileError, write_json_atomic
+    from synthesis.limits import default_max_memory, format_bytes, run_limited
+
+    cap = args.max_memory if getattr(args, "max_memory", None) is not None else default_max_memory()
+    args.max_memory = cap
+    timeout = getattr(args, "timeout", None)
+    lim = run_limited(runner, args, timeout=None if timeout is None else timeout + 0.25,
+                      max_memory=cap)  # fmt: skip
+    stage = lim.stage or "start"
+    if lim.status == "ok":
+        return lim.value
+    if lim.status == "error":
+        exc = lim.error
+        if isinstance(exc, AbstractionTooLarge):
+            print(f"abocd {command}: unknown: memory limit: {exc}", file=sys.stderr)
+            verdict, code = "memory", EXIT_MEMORY
+        elif isinstance(exc, InputError | ControllerFileError):
+            print(f"abocd {command}: error: {exc}", file=sys.stderr)
+            usage = isinstance(exc, InputError) or command == "verify"
+            return (EXIT_USAGE if usage else EXIT_FAIL), None
+        elif isinstance(exc, ValueError):  # bad layout, formula, abstraction parameters ...
+            print(f"abocd {command}: error: {type(exc).__name__}: {exc}", file=sys.stderr)
+            return EXIT_USAGE, None
+        else:
+            raise exc  # a bug: keep its traceback
+    elif lim.status == "timeout":
+        print(f"abocd {command}: unknown: timeout after {timeout:g} s (in {stage})",
+              file=sys.stderr)  # fmt: skip
+        verdict, code = "timeout", EXIT_FAIL
+    elif lim.status == "memory":
+        print(f"abocd {command}: unknown: memory limit of {format_bytes(cap)} reached (in {stage})",
+              file=sys.stderr)  # fmt: skip
+        verdict, code = "memory", EXIT_MEMORY
+    else:
+        print(f"abocd {command}: unknown: the computation ended without an answer ({lim.detail}, "
+              f"in {stage})", file=sys.stderr)  # fmt: skip
+        verdict, code = "died", EXIT_MEMORY if "memory" in lim.detail else EXIT_FAIL
+    if report_path:
+        write_json_atomic(report_path, {
+            "env_id": getattr(args, "env_id", None), "realizable": None, "certified": False,
+            "controller_file": None, "stopped": verdict, "stage": stage,
+            "timeout": timeout, "max_memory": cap, "seconds": round(lim.seconds, 4),
+        })  # fmt: skip
+    return code, None
 
 
 def parse_env_kwargs(text: str) -> dict[str, Any]:
@@ -156,11 +254,17 @@ def make_problem(
     return env, problem
 
 
-def abstract(problem: Any, progress: bool, options: dict[str, Any] | None = None) -> Any:
-    """The finite abstraction of ``problem`` (``options``: keyword arguments of the abstraction)."""
+def abstract(
+    problem: Any,
+    progress: bool,
+    options: dict[str, Any] | None = None,
+    max_bytes: int | None = None,
+) -> Any:
+    """The finite abstraction of ``problem`` (``options``: keyword arguments of the abstraction;
+    ``max_bytes``: refuse up front when it would need more memory)."""
     from synthesis.abstraction.problem_abstraction import abstract_problem
 
-    return abstract_problem(problem, progress=progress, **(options or {}))
+    return abstract_problem(problem, progress=progress, max_bytes=max_bytes, **(options or {}))
 
 
 def abstraction_summary(system: Any, seconds: float) -> dict[str, Any]:
@@ -186,14 +290,15 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
     from synthesis.certificate import certify
     from synthesis.controller.file_format import save_controller, write_json_atomic
     from synthesis.engines.registry import DEFAULT_ENGINE, ENGINES, synthesize
+    from synthesis.limits import set_stage
 
+    t_start = time.perf_counter()
+    deadline = None if args.timeout is None else t_start + args.timeout
     con = console(args.quiet)
     progress = not args.quiet
     engine = args.engine or DEFAULT_ENGINE
     if engine not in ENGINES:
         raise InputError(f"unknown engine {engine!r}; known: {', '.join(sorted(ENGINES))}")
-    if args.timeout is not None and not args.timeout > 0:
-        raise InputError(f"--timeout must be positive, got {args.timeout}")
     out = Path(args.out)
     for flag, target in (("--out", out), ("--report", args.report)):
         if target is None:
@@ -203,7 +308,6 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
         if not Path(target).parent.is_dir():
             raise InputError(f"directory of {flag} {target} does not exist")
 
-    t_start = time.perf_counter()
     layout = args.layout
     env_kwargs = dict(args.env_kwargs or {})
     if layout is None and "layout" in env_kwargs:
@@ -233,7 +337,8 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
     if boundary is not None:
         abs_options["observation_boundary"] = str(boundary)
     report["abstraction_options"] = abs_options
-    system = abstract(problem, progress, abs_options)
+    set_stage("abstraction")
+    system = abstract(problem, progress, abs_options, max_bytes=getattr(args, "max_memory", None))
     report["abstraction"] = abstraction_summary(system, time.perf_counter() - t0)
     a = report["abstraction"]
     con.print(
@@ -245,9 +350,9 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
 
     con.print(f"[bold]synthesis[/] with engine {engine!r} for {problem.formula} ...")
     t0 = time.perf_counter()
-    result = synthesize(
-        system, problem.formula, engine=engine, timeout=args.timeout, progress=progress
-    )
+    set_stage(f"synthesis (engine {engine}: automata and game)")
+    left = None if deadline is None else max(0.0, deadline - t0 - _ENGINE_MARGIN_S)
+    result = synthesize(system, problem.formula, engine=engine, timeout=left, progress=progress)
     syn_seconds = time.perf_counter() - t0
     engine_report = dict(result.report)
     for key in ("automaton_states", "product_states", "controller_states"):
@@ -267,6 +372,7 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
             f"({report['synthesis_seconds']:.2f} s)"
         )
         con.print("[bold]certificate[/] (closed loop x Spot emptiness) ...")
+        set_stage("certificate")
         cert = certify(system, result.mealy, problem.formula)
         summary = cert.summary()
         summary["blocked"] = summary["blocked"][:10]
@@ -318,17 +424,5 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
 
 
 def main(args: argparse.Namespace) -> int:
-    from synthesis.controller.file_format import ControllerFileError
-
-    try:
-        code, _ = run(args)
-    except InputError as exc:
-        print(f"abocd synthesize: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except ControllerFileError as exc:
-        print(f"abocd synthesize: error: {exc}", file=sys.stderr)
-        return EXIT_FAIL
-    except ValueError as exc:  # bad layout, formula, abstraction parameters ...
-        print(f"abocd synthesize: error: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+    code, _ = run_within_limits("synthesize", run, args, args.report)
     return code

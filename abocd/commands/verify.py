@@ -3,27 +3,28 @@
 The environment's abstraction is rebuilt from the information in the file (environment id,
 layout, eta; ``--env`` / ``--layout`` override), its digest must match the file's, and
 :func:`synthesis.certificate.certify` must accept the controller. Exit 0 only when the
-certificate holds; 1 when it does not (or the file is for another abstraction or formula);
-2 when the file cannot be read (missing, corrupt, edited, other format) or on bad input.
+certificate holds; 1 when it does not (or the file is for another abstraction or formula) or
+at ``--timeout``; 2 when the file cannot be read (missing, corrupt, edited, other format) or on
+bad input; 3 at the memory limit (``--max-memory``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 from typing import Any
 
 from abocd.commands.synthesize import (
     EXIT_FAIL,
     EXIT_OK,
-    EXIT_USAGE,
     InputError,
     abstract,
+    add_limit_arguments,
     console,
     layout_hash,
     make_problem,
     parse_env_kwargs,
+    run_within_limits,
 )
 
 
@@ -53,6 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="do not reject a file whose checksum does not match (check the edited model)",
     )
     p.add_argument("--json", action="store_true", help="print the verdict as JSON on stdout")
+    add_limit_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.set_defaults(func=main)
 
@@ -61,9 +63,11 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
     from synthesis.certificate import certify
     from synthesis.controller.file_format import load_controller
     from synthesis.controller.load import stored_abstraction
+    from synthesis.limits import set_stage
 
     con = console(args.quiet)
     cf = load_controller(args.file, verify_checksum=not args.no_checksum)
+    eta, options = stored_abstraction(cf)  # the stored fields, checked before they are used
     env_id = args.env or cf.problem.get("env_id")
     if not env_id:
         raise InputError(f"{args.file} names no environment; pass --env")
@@ -77,7 +81,6 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
             f"(sha256 {stored_hash[:12]} -> {current_hash[:12]})"
         )
     env_kwargs = args.env_kwargs if args.env_kwargs is not None else cf.problem.get("env_kwargs")
-    eta, options = stored_abstraction(cf)
     env, problem = make_problem(
         env_id, layout, None if eta is None else list(eta), env_kwargs,
         eta_from=f"the controller file's eta (made for {cf.problem.get('env_id')})",
@@ -89,7 +92,8 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
         )
         return EXIT_FAIL, verdict
     con.print(f"[bold]abstraction[/] of {problem.name} (eta={tuple(problem.eta)}) ...")
-    system = abstract(problem, not args.quiet, options)
+    set_stage("abstraction")
+    system = abstract(problem, not args.quiet, options, max_bytes=getattr(args, "max_memory", None))
     digest = system.digest()
     verdict["system_digest"] = digest
     if digest != cf.system_digest:
@@ -99,6 +103,7 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
         )
         return EXIT_FAIL, verdict
     con.print("[bold]certificate[/] (closed loop x Spot emptiness) ...")
+    set_stage("certificate")
     cert = certify(system, cf.mealy, cf.formula)
     summary = cert.summary()
     summary["blocked"] = summary["blocked"][:10]
@@ -107,16 +112,9 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
 
 
 def main(args: argparse.Namespace) -> int:
-    from synthesis.controller.file_format import ControllerFileError
-
-    try:
-        code, verdict = run(args)
-    except (ControllerFileError, InputError) as exc:
-        print(f"abocd verify: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except ValueError as exc:
-        print(f"abocd verify: error: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+    code, verdict = run_within_limits("verify", run, args)
+    if verdict is None:  # bad input, or a limit: printed already
+        return code
     if args.json:
         print(json.dumps(verdict, indent=1, default=str))
     elif code == EXIT_OK:

@@ -17,19 +17,20 @@ meeting ``problem.start``.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from synthesis.abstraction.errors import ProblemAbstractionError
+from synthesis.abstraction.errors import AbstractionTooLarge, ProblemAbstractionError
 from synthesis.abstraction.grid import UniformGrid
 from synthesis.abstraction.growth import validated_growth_bound
 from synthesis.abstraction.integrate import PostMap, rk4_post
 from synthesis.abstraction.maps import observation_map, predicate_map
 from synthesis.abstraction.relation import Abstraction, abstract
 from synthesis.finite_system import FiniteSystem
-from synthesis.problem import ControlProblem
+from synthesis.problem import ControlProblem, NoisyPositionSensor
 
 Array = np.ndarray
 
@@ -93,6 +94,64 @@ def dynamics_key(problem: ControlProblem) -> str:
         f"disturbance={[float(v) for v in problem.disturbance]!r};"
         f"lattice={list(problem.lattice_dims)}:{float(problem.lattice_tolerance)!r}"
     )
+
+
+# bytes per (cell, input) pair while the relation is built and expanded (the box corner, its
+# code, the chunk buffers and the CSR successor lists the engines read), and per cell
+_BYTES_PER_PAIR = 96
+_BYTES_PER_CELL = 64
+
+
+def _cells_along(lb: float, ub: float, eta: float) -> float:
+    return math.floor((ub - lb) / eta) + 2.0
+
+
+def estimate_abstraction_bytes(
+    problem: ControlProblem, eta: float | tuple[float, ...] | None = None
+) -> tuple[float, str]:
+    """About how many bytes the abstraction of ``problem`` needs, and the sizes behind it (cells,
+    inputs, observations), from the bounds alone: nothing is allocated."""
+    e = problem.eta if eta is None else eta
+    e_t = np.broadcast_to(np.asarray(e, dtype=float), (problem.state_dim,))
+    if not np.all(np.isfinite(e_t) & (e_t > 0)):
+        raise ProblemAbstractionError(f"eta must be finite and positive, got {e_t.tolist()}")
+    cells = 1.0
+    for d, (lb, ub, h) in enumerate(zip(problem.state_lb, problem.state_ub, e_t, strict=True)):
+        periodic = d in problem.periodic
+        cells *= max(1.0, round((ub - lb) / h)) if periodic else _cells_along(lb, ub, float(h))
+    sensor = problem.sensor
+    if isinstance(sensor, NoisyPositionSensor):
+        n_obs = 1.0
+        for lb, ub, h in zip(sensor.lb, sensor.ub, sensor.eta, strict=True):
+            if not (math.isfinite(h) and h > 0):
+                raise ProblemAbstractionError(f"measurement eta must be positive, got {sensor.eta}")
+            n_obs *= _cells_along(lb, ub, float(h))
+    else:
+        n_obs = float(sensor.n_observations)
+    pairs = cells * len(problem.inputs)
+    need = pairs * _BYTES_PER_PAIR + cells * _BYTES_PER_CELL + cells * n_obs
+    what = f"{cells:.3g} cells x {len(problem.inputs)} inputs, {n_obs:.3g} observations"
+    return need, what
+
+
+def check_abstraction_size(
+    problem: ControlProblem, eta: float | tuple[float, ...] | None, max_bytes: int | None
+) -> None:
+    """:class:`AbstractionTooLarge` when the abstraction would need more than ``max_bytes``."""
+    if max_bytes is None:
+        return
+    need, what = estimate_abstraction_bytes(problem, eta)
+    if need > max_bytes:
+        raise AbstractionTooLarge(
+            f"the abstraction would need about {_gib(need)} ({what}), more than the memory "
+            f"limit of {_gib(max_bytes)}: coarsen eta (or measurement_eta)",
+            int(min(need, 2**62)),
+            int(max_bytes),
+        )
+
+
+def _gib(n: float) -> str:
+    return f"{n / (1 << 30):.3g} GiB"
 
 
 def problem_grid(
@@ -181,12 +240,16 @@ def build_problem_abstraction(
     progress: bool = False,
     chunk_pairs: int = 8192,
     observation_boundary: str | None = None,
+    max_bytes: int | None = None,
 ) -> ProblemAbstraction:
     """Grid, box-form transition relation, observation and predicate maps, initial cells.
 
     ``observation_boundary``: see :func:`observation_map`; ``None`` takes the problem's own
     ``extra["observation_boundary"]`` (the convention its sensor follows), else ``"closed"``.
+    ``max_bytes``: refuse (:class:`AbstractionTooLarge`, with the size it would need) before
+    building anything when the estimate (:func:`estimate_abstraction_bytes`) exceeds it.
     """
+    check_abstraction_size(problem, eta, max_bytes)
     if observation_boundary is None:
         observation_boundary = str(problem.extra.get("observation_boundary", "closed"))
     t_wall = time.perf_counter()
@@ -245,9 +308,15 @@ def abstract_problem(
     *,
     progress: bool = False,
     observation_boundary: str | None = None,
+    max_bytes: int | None = None,
 ) -> FiniteSystem:
-    """The finite abstract system ``S^`` (with ``H^`` and the predicate map) of ``problem``."""
+    """The finite abstract system ``S^`` (with ``H^`` and the predicate map) of ``problem``
+    (``max_bytes``: see :func:`build_problem_abstraction`)."""
     pa = build_problem_abstraction(
-        problem, eta, progress=progress, observation_boundary=observation_boundary
+        problem,
+        eta,
+        progress=progress,
+        observation_boundary=observation_boundary,
+        max_bytes=max_bytes,
     )
     return pa.to_finite_system()

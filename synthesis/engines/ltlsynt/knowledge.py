@@ -93,6 +93,37 @@ def ltlsynt_knowledge(
     outs: Sequence[str],
     timeout: float | None = None,
 ) -> SynthesisResult:
+    """Decide LTL realizability with the exact game (:func:`solve_knowledge_game`).
+
+    With ``timeout`` the game runs in a child process killed at the deadline
+    (:func:`synthesis.limits.run_limited`: Spot's translation and determinization cannot be
+    interrupted otherwise); the result is then undecided, ``report["stopped"] = "timeout"``.
+    """
+    from synthesis.engines.ltlsynt.partition import check_partition
+    from synthesis.limits import run_limited
+
+    check_partition(formula, list(ins), list(outs))
+    if timeout is None:
+        return solve_knowledge_game(formula, ins, outs)
+    lim = run_limited(solve_knowledge_game, formula, list(ins), list(outs), timeout=timeout)
+    if lim.status == "ok":
+        return lim.value
+    if lim.status == "error" and lim.error is not None:
+        raise lim.error
+    report: dict[str, object] = {
+        "engine": "knowledge",
+        "realizable": None,
+        "controller_states": 0,
+        "stopped": lim.status,
+        "reason": f"{lim.status} after {lim.seconds:.3g} s {lim.detail}".strip(),
+        "seconds": round(lim.seconds, 4),
+    }
+    return SynthesisResult(None, None, report)
+
+
+def solve_knowledge_game(
+    formula: str, ins: Sequence[str], outs: Sequence[str]
+) -> SynthesisResult:
     """Decide LTL realizability (Mealy system: reads the inputs, then sets the outputs).
 
     Observations are input valuations (bitmask over ``ins``), actions output valuations
@@ -234,6 +265,4 @@ def ltlsynt_knowledge(
     report["realizable"] = verdict
     report["controller_states"] = mealy.n_states if mealy is not None else 0
     report["seconds"] = round(time.perf_counter() - t0, 4)
-    if timeout is not None and report["seconds"] > timeout:
-        report["over_timeout"] = True
     return SynthesisResult(verdict, mealy, report)

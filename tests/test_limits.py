@@ -1,0 +1,162 @@
+"""Limits that hold for the whole command, and bad input that never becomes a verdict (issue 11):
+``--timeout`` and ``--max-memory`` of ``abocd synthesize`` / ``verify``, the ltlsynt knowledge
+engine's timeout, too-fine grids refused up front, one-line errors for edited controller files,
+non-finite parameters and directories."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+import pytest
+
+from abocd.cli import main
+from synthesis.engines.ltlsynt.knowledge import ltlsynt_knowledge
+from synthesis.limits import parse_memory, run_limited
+
+ENV = "ABoCD-PointTiles-v0"
+# three request-grant pairs whose parity automaton Spot needs many seconds to determinize
+HARD_K = 3
+HARD = " & ".join(f"(G F r{i} -> G F g{i})" for i in range(HARD_K)) + " & G F (" + " | ".join(
+    f"r{i} & X g{i}" for i in range(HARD_K)
+) + ")"  # fmt: skip
+HARD_INS = [f"r{i}" for i in range(HARD_K)]
+HARD_OUTS = [f"g{i}" for i in range(HARD_K)]
+
+
+def _allocate(n: int) -> int:
+    return int(np.ones(n, dtype=np.uint8).sum())
+
+
+def test_run_limited_reports_results_errors_timeouts_and_memory() -> None:
+    assert run_limited(_allocate, 1000).value == 1000
+    err = run_limited(parse_memory, "lots")
+    assert err.status == "error" and isinstance(err.error, ValueError)
+    slow = run_limited(time.sleep, 30, timeout=0.5)
+    assert slow.status == "timeout" and slow.seconds < 5
+    big = run_limited(_allocate, 64 << 30, max_memory=2 << 30)
+    assert big.status == "memory"
+    assert parse_memory("1.5G") == 3 << 29 and parse_memory("500m") == 500 << 20
+    with pytest.raises(ValueError, match="64M"):
+        parse_memory("1k")
+
+
+def test_ltlsynt_knowledge_engine_keeps_its_timeout(capsys) -> None:
+    t0 = time.perf_counter()
+    res = ltlsynt_knowledge(HARD, HARD_INS, HARD_OUTS, timeout=1.0)
+    assert res.realizable is None and res.report["stopped"] == "timeout"
+    assert time.perf_counter() - t0 < 6
+    t0 = time.perf_counter()
+    argv = ["ltlsynt", "--formula", HARD, "--ins", ",".join(HARD_INS),
+            "--outs", ",".join(HARD_OUTS), "--engine", "knowledge", "--timeout", "1"]  # fmt: skip
+    assert main(argv) == 1
+    assert time.perf_counter() - t0 < 6
+    assert "UNKNOWN" in capsys.readouterr().out.upper()
+
+
+def test_synthesize_timeout_holds_for_the_whole_command(tmp_path, capsys) -> None:
+    """The SAT engine on ABoCD-Tiles-v0 runs for minutes; --timeout 3 ends the command."""
+    out, rep = tmp_path / "c.json", tmp_path / "r.json"
+    t0 = time.perf_counter()
+    code = main(["synthesize", "ABoCD-Tiles-v0", "--engine", "sat", "--timeout", "3", "--quiet",
+                 "--out", str(out), "--report", str(rep)])  # fmt: skip
+    assert code == 1 and time.perf_counter() - t0 < 8
+    report = json.loads(rep.read_text())
+    assert report["stopped"] == "timeout" and report["realizable"] is None
+    assert not out.exists()
+    assert "unknown: timeout after 3 s" in capsys.readouterr().err
+
+
+def test_memory_limit_is_a_verdict_with_its_own_exit_code(tmp_path, capsys) -> None:
+    out, rep = tmp_path / "c.json", tmp_path / "r.json"
+    code = main(["synthesize", ENV, "--quiet", "--max-memory", "64M", "--out", str(out),
+                 "--report", str(rep)])  # fmt: skip
+    assert code == 3 and not out.exists()
+    assert "unknown: memory limit" in capsys.readouterr().err
+    assert json.loads(rep.read_text())["stopped"] == "memory"
+
+
+@pytest.mark.parametrize(
+    ("env_id", "extra"),
+    [
+        ("ABoCD-Tiles-v0", ["--eta", "1e-9", "1e-9", "1.5707963267948966"]),
+        ("ABoCD-NoisyPosition-v0", ["--env-kwargs", '{"measurement_eta": 1e-6}']),
+    ],
+)
+def test_a_grid_too_fine_for_memory_is_refused_up_front(env_id, extra, tmp_path, capsys) -> None:
+    t0 = time.perf_counter()
+    code = main(["synthesize", env_id, *extra, "--quiet", "--out", str(tmp_path / "c.json")])
+    err = capsys.readouterr().err
+    assert code == 3 and "would need about" in err and "GiB" in err, err
+    assert time.perf_counter() - t0 < 10
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--eta", "inf", "0.5"], "positive finite"),
+        (["--eta", "nan", "0.5"], "positive finite"),
+        (["--env-kwargs", '{"speed": NaN}'], "speed must be a finite number"),
+        (["--env-kwargs", '{"disturbance": [0.01, Infinity]}'], "disturbance must be finite"),
+        (["--env-kwargs", '{"tau": Infinity}'], "tau must be a finite number"),
+        (["--env-kwargs", '{"substeps": 1}'], "substeps"),
+    ],
+)
+def test_non_finite_parameters_are_bad_input(argv, needle, tmp_path, capsys) -> None:
+    code = main(["synthesize", ENV, *argv, "--quiet", "--out", str(tmp_path / "c.json")])
+    err = capsys.readouterr().err
+    assert code == 2 and needle in err, err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_directories_are_refused_before_any_work(tmp_path, capsys) -> None:
+    t0 = time.perf_counter()
+    assert main(["synthesize", ENV, "--quiet", "--out", str(tmp_path)]) == 2
+    assert "is a directory" in capsys.readouterr().err
+    assert main(["synthesize", ENV, "--quiet", "--layout", str(tmp_path), "--out",
+                 str(tmp_path / "c.json")]) == 2  # fmt: skip
+    err = capsys.readouterr().err
+    assert "is a directory" in err and "does not exist" not in err
+    assert time.perf_counter() - t0 < 10
+
+
+@pytest.fixture(scope="module")
+def controller(tmp_path_factory):
+    path = tmp_path_factory.mktemp("lim") / "c.json"
+    assert main(["synthesize", ENV, "--quiet", "--out", str(path)]) == 0
+    return path
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "needle"),
+    [
+        ("env_id", "ABoCD-Tiles-v0", "the controller file's eta"),
+        ("abstraction_options", {"observation_boundary": "fuzzy"}, "abstraction_options"),
+        ("abstraction_options", {"speed": 2}, "abstraction_options key 'speed'"),
+        ("abstraction_options", "closed", "must be an object"),
+        ("eta", "fine", "problem.eta"),
+        ("eta", [0.5, -1], "problem.eta"),
+        ("layout", 3, "problem.layout"),
+    ],
+)
+def test_edited_controller_files_give_one_line_errors(
+    controller, field, value, needle, tmp_path, capsys
+) -> None:
+    from synthesis.controller.file_format import document_checksum
+
+    doc = json.loads(controller.read_text())
+    doc["problem"][field] = value
+    doc["checksum"] = document_checksum(doc)
+    edited = tmp_path / "edited.json"
+    edited.write_text(json.dumps(doc))
+    code = main(["verify", str(edited), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and needle in err, err
+    assert "--eta" not in err and len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err
+
+
+def test_verify_refuses_an_integrator_parameter(controller, capsys) -> None:
+    assert main(["verify", str(controller), "--quiet", "--env-kwargs", '{"substeps": 1}']) == 2
+    assert "substeps" in capsys.readouterr().err
