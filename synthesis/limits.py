@@ -128,6 +128,9 @@ def _child(conn: Any, fn: Callable[..., Any], args: tuple, kwargs: dict, cap: in
         _send("memory", None)
         return
     except BaseException as exc:  # noqa: BLE001 - everything goes back to the parent
+        if cap is not None and _near_cap(cap):  # C code failing to allocate (SystemError, ...)
+            _send("memory", None)
+            return
         try:
             import pickle
 
@@ -140,6 +143,16 @@ def _child(conn: Any, fn: Callable[..., Any], args: tuple, kwargs: dict, cap: in
         _send("ok", value)
     except MemoryError:
         _send("memory", None)
+
+
+def _near_cap(cap: int) -> bool:
+    """Is this process's address space within 256 MiB (or 10 %) of ``cap``?"""
+    try:
+        with open("/proc/self/statm", encoding="ascii") as fh:
+            size = int(fh.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):
+        return False
+    return size > cap - max(256 << 20, cap // 10)
 
 
 def run_limited(

@@ -160,3 +160,21 @@ def test_edited_controller_files_give_one_line_errors(
 def test_verify_refuses_an_integrator_parameter(controller, capsys) -> None:
     assert main(["verify", str(controller), "--quiet", "--env-kwargs", '{"substeps": 1}']) == 2
     assert "substeps" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("tau", float("nan")), ("disturbance", (0.01, float("inf"))), ("eta", (0.5, float("nan")))],
+)
+def test_a_control_problem_with_non_finite_numbers_is_refused(field, value) -> None:
+    import dataclasses
+
+    import gymnasium as gym
+
+    import abocd_gym  # noqa: F401
+    from synthesis.abstraction.errors import ProblemAbstractionError
+    from synthesis.abstraction.problem_abstraction import abstract_problem
+
+    problem = gym.make(ENV).unwrapped.control_problem
+    with pytest.raises(ProblemAbstractionError, match=f"{field} must be finite"):
+        abstract_problem(dataclasses.replace(problem, **{field: value}))

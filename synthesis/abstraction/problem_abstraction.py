@@ -134,6 +134,25 @@ def estimate_abstraction_bytes(
     return need, what
 
 
+def check_finite(problem: ControlProblem) -> None:
+    """:class:`ProblemAbstractionError` naming the first parameter that is not a finite number."""
+    fields: list[tuple[str, object]] = [
+        ("state_lb", problem.state_lb),
+        ("state_ub", problem.state_ub),
+        ("eta", problem.eta),
+        ("inputs", problem.inputs),
+        ("tau", problem.tau),
+        ("disturbance", problem.disturbance),
+    ]
+    for name, value in fields:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ProblemAbstractionError(f"{name} must be numbers, got {value!r}") from None
+        if not np.all(np.isfinite(arr)):
+            raise ProblemAbstractionError(f"{name} must be finite, got {arr.tolist()}")
+
+
 def check_abstraction_size(
     problem: ControlProblem, eta: float | tuple[float, ...] | None, max_bytes: int | None
 ) -> None:
@@ -249,6 +268,7 @@ def build_problem_abstraction(
     ``max_bytes``: refuse (:class:`AbstractionTooLarge`, with the size it would need) before
     building anything when the estimate (:func:`estimate_abstraction_bytes`) exceeds it.
     """
+    check_finite(problem)
     check_abstraction_size(problem, eta, max_bytes)
     if observation_boundary is None:
         observation_boundary = str(problem.extra.get("observation_boundary", "closed"))
