@@ -188,15 +188,19 @@ def _lookahead(setup: Setup, a: int, corners: np.ndarray) -> np.ndarray:
         if env.heading_lattice:
             x1[2] = np.round(x1[2] / env.eta[2]) * env.eta[2]
         score = clearance(setup, x1)
+        ctrl = setup.controller.abstract  # its memory is put back below (no copy of the model)
+        memory, steps = ctrl.memory, ctrl.steps
+        rng_state = copy.deepcopy(env.np_random.bit_generator.state)  # _observe may draw noise
         try:
             env.state = x1
-            ctrl = copy.deepcopy(setup.controller)
-            a2 = ctrl.act(env._observe())
+            a2 = setup.controller.act(env._observe())
             score = min(score, min(clearance(setup, _next(setup, a2, w2)) for w2 in corners))
         except ValueError:  # the controller would block: the adversary's best outcome
             score = -1.0
         finally:
             env.state = saved
+            ctrl.memory, ctrl.steps = memory, steps
+            env.np_random.bit_generator.state = rng_state
         if score < best:
             best, best_w = score, w
     return best_w
