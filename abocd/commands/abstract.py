@@ -39,7 +39,9 @@ def handler(args: argparse.Namespace) -> int:
 
     import abocd_gym  # noqa: F401  (registers the ids)
     from synthesis.abstraction import integrate
+    from synthesis.abstraction.errors import AbstractionTooLarge
     from synthesis.abstraction.problem_abstraction import build_problem_abstraction
+    from synthesis.limits import default_max_memory
 
     if args.env_id not in gymnasium.registry:
         known = sorted(i for i in gymnasium.registry if i.startswith("ABoCD-"))
@@ -52,9 +54,20 @@ def handler(args: argparse.Namespace) -> int:
     if args.eta:
         eta = tuple(args.eta) if len(args.eta) > 1 else args.eta[0]
     t_cpu, t_wall = time.process_time(), time.perf_counter()
-    pa = build_problem_abstraction(
-        problem, eta, progress=args.progress, observation_boundary=args.observation_boundary
-    )
+    try:
+        pa = build_problem_abstraction(
+            problem,
+            eta,
+            progress=args.progress,
+            observation_boundary=args.observation_boundary,
+            max_bytes=default_max_memory(),
+        )
+    except AbstractionTooLarge as exc:
+        print(f"abocd abstract: unknown: memory limit: {exc}", file=sys.stderr)
+        return 3
+    except ValueError as exc:
+        print(f"abocd abstract: error: {exc}", file=sys.stderr)
+        return 2
     fs = pa.to_finite_system()
     cpu, wall = time.process_time() - t_cpu, time.perf_counter() - t_wall
     a = pa.abstraction
