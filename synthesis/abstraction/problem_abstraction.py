@@ -27,7 +27,7 @@ from synthesis.abstraction.errors import AbstractionTooLarge, ProblemAbstraction
 from synthesis.abstraction.grid import UniformGrid
 from synthesis.abstraction.growth import validated_growth_bound
 from synthesis.abstraction.integrate import PostMap, rk4_post
-from synthesis.abstraction.maps import observation_map, predicate_map
+from synthesis.abstraction.maps import observation_map, predicate_map, rounding_edges
 from synthesis.abstraction.relation import Abstraction, abstract
 from synthesis.finite_system import FiniteSystem
 from synthesis.problem import ControlProblem, NoisyPositionSensor
@@ -198,8 +198,11 @@ def initial_cells(problem: ControlProblem, grid: UniformGrid) -> Array:
                 ok |= (c - h + k * per <= b) & (c + h + k * per >= a)
             if b - a >= per:
                 ok[:] = True
-        else:
-            ok = (c - h <= b) & (c + h >= a)
+        else:  # the closed cell, and the floats the grid rounds into it (they may differ by an ulp)
+            e = rounding_edges(grid, d)
+            f_lo, f_hi = np.minimum(e[:-1], c - h), np.maximum(np.nextafter(e[1:], -np.inf), c + h)
+            f_lo[0], f_hi[-1] = c[0] - h, c[-1] + h
+            ok = (f_lo <= b) & (f_hi >= a)
         mask &= ok[idx[:, d]]
     return np.flatnonzero(mask)
 
