@@ -49,6 +49,7 @@ class Limited:
     stage: str | None = None
     seconds: float = 0.0
     detail: str = ""
+    peak_bytes: int = 0
 
 
 def _send(kind: str, payload: Any) -> None:
@@ -122,6 +123,7 @@ def _child(conn: Any, fn: Callable[..., Any], args: tuple, kwargs: dict, cap: in
         _, hard = resource.getrlimit(resource.RLIMIT_AS)
         soft = cap if hard == resource.RLIM_INFINITY else min(cap, hard)
         resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+        threading.Thread(target=_report_size, daemon=True).start()
     try:
         value = fn(*args, **kwargs)
     except MemoryError:
@@ -145,14 +147,30 @@ def _child(conn: Any, fn: Callable[..., Any], args: tuple, kwargs: dict, cap: in
         _send("memory", None)
 
 
-def _near_cap(cap: int) -> bool:
-    """Is this process's address space within 256 MiB (or 10 %) of ``cap``?"""
+def _address_space() -> int:
+    """This process's address space in bytes (0 where /proc is not available)."""
     try:
         with open("/proc/self/statm", encoding="ascii") as fh:
-            size = int(fh.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+            return int(fh.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
     except (OSError, ValueError, IndexError):
-        return False
+        return 0
+
+
+def _near(size: int, cap: int) -> bool:
+    """Within 256 MiB (or 10 %) of ``cap``?"""
     return size > cap - max(256 << 20, cap // 10)
+
+
+def _near_cap(cap: int) -> bool:
+    return _near(_address_space(), cap)
+
+
+def _report_size(period: float = 0.1) -> None:
+    """Child: send the address space size to the parent every ``period`` seconds (so that a
+    child killed by native code out of memory is still recognised)."""
+    while True:
+        _send("size", _address_space())
+        time.sleep(period)
 
 
 def run_limited(
@@ -182,6 +200,8 @@ def run_limited(
                     break
                 if kind == "stage":
                     out.stage = payload
+                elif kind == "size":
+                    out.peak_bytes = max(out.peak_bytes, int(payload))
                 elif kind in ("out", "err"):
                     (sys.stdout if kind == "out" else sys.stderr).write(payload)
                 elif kind == "ok":
@@ -209,6 +229,9 @@ def run_limited(
     if out.status == "died":
         code = proc.exitcode
         out.detail = f"exit code {code}" if code is None or code >= 0 else f"signal {-code}"
-        if max_memory is not None and code is not None and code < 0:
-            out.detail += " (probably the memory limit)"
+        if max_memory is not None and _near(out.peak_bytes, max_memory):
+            out.status = "memory"  # native code ran out of memory under the cap and exited
+            out.detail += f" at {format_bytes(out.peak_bytes)} of {format_bytes(max_memory)}"
+        elif max_memory is not None and code is not None and code < 0:
+            out.detail += " (possibly the memory limit)"
     return out

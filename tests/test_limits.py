@@ -6,6 +6,7 @@ non-finite parameters and directories."""
 from __future__ import annotations
 
 import json
+import os
 import time
 
 import numpy as np
@@ -68,10 +69,18 @@ def test_synthesize_timeout_holds_for_the_whole_command(tmp_path, capsys) -> Non
     assert "unknown: timeout after 3 s" in capsys.readouterr().err
 
 
+def _address_space_mib() -> int:
+    with open("/proc/self/statm", encoding="ascii") as fh:
+        return int(fh.read().split()[0]) * os.sysconf("SC_PAGE_SIZE") >> 20
+
+
 def test_memory_limit_is_a_verdict_with_its_own_exit_code(tmp_path, capsys) -> None:
+    """The SAT engine on ABoCD-Tiles-v0 needs gigabytes; 150 MiB more than this process holds
+    already ends it with the memory verdict (the child inherits the parent's address space)."""
     out, rep = tmp_path / "c.json", tmp_path / "r.json"
-    code = main(["synthesize", ENV, "--quiet", "--max-memory", "64M", "--out", str(out),
-                 "--report", str(rep)])  # fmt: skip
+    cap = f"{_address_space_mib() + 150}M"
+    code = main(["synthesize", "ABoCD-Tiles-v0", "--engine", "sat", "--quiet", "--timeout", "120",
+                 "--max-memory", cap, "--out", str(out), "--report", str(rep)])  # fmt: skip
     assert code == 3 and not out.exists()
     assert "unknown: memory limit" in capsys.readouterr().err
     assert json.loads(rep.read_text())["stopped"] == "memory"
