@@ -4,7 +4,8 @@ The computation runs in a forked child process: a memory cap (``RLIMIT_AS``) tur
 of memory into a ``MemoryError`` there instead of the OOM killer, and at the deadline the child
 is killed, wherever it is (inside Spot's determinization, a SAT call or numpy). The child
 reports the stage it is in (:func:`set_stage`), so the verdict can say where it stopped; what
-it prints is forwarded to the parent's ``sys.stdout`` / ``sys.stderr``.
+it prints goes to the same terminal or file (or, when the parent's ``sys.stdout`` /
+``sys.stderr`` are not its file descriptors 1 / 2, as under a test's capture, is forwarded).
 """
 
 from __future__ import annotations
@@ -116,9 +117,22 @@ def format_bytes(n: float) -> str:
     return f"{int(n)} B"
 
 
+def _on_fd(stream: Any, fd: int) -> bool:
+    """Does ``stream`` write to file descriptor ``fd`` (the child can then write itself)?"""
+    try:
+        return stream.fileno() == fd
+    except (AttributeError, OSError, ValueError):
+        return False
+
+
 def _child(conn: Any, fn: Callable[..., Any], args: tuple, kwargs: dict, cap: int | None) -> None:
     _CHILD["conn"], _CHILD["lock"] = conn, threading.Lock()
-    sys.stdout, sys.stderr = _PipeWriter("out"), _PipeWriter("err")  # type: ignore[assignment]
+    # streams that are the process's own stdout / stderr stay (terminals keep their progress
+    # bars); others (a test's capture buffer) are forwarded to the parent's
+    if not _on_fd(sys.stdout, 1):
+        sys.stdout = _PipeWriter("out")  # type: ignore[assignment]
+    if not _on_fd(sys.stderr, 2):
+        sys.stderr = _PipeWriter("err")  # type: ignore[assignment]
     if cap is not None:
         _, hard = resource.getrlimit(resource.RLIMIT_AS)
         soft = cap if hard == resource.RLIM_INFINITY else min(cap, hard)
