@@ -196,3 +196,25 @@ def test_edited_controller_fields_give_one_line_errors(tmp_path_factory, field, 
         return
     assert eta is None or all(math.isfinite(v) and v > 0 for v in eta)
     assert set(options) <= {"observation_boundary"}
+
+
+def test_a_patch_on_plain_floor_reads_as_h_allows_on_its_edges() -> None:
+    """A tile whose edges are cell edges, plain floor around it: on its top and right edges the
+    sensor reads the plain floor of the cell above / to the right (before, it read the tile
+    there, a colour H^ of that cell did not allow: 9 of these 289 points)."""
+    data = {
+        "name": "patch",
+        "colours": ["plain", "R"],
+        "arena": {"lo": [0.0, 0.0], "hi": [2.0, 2.0]},
+        "tile": [{"name": "patch", "colour": "R", "lo": [0.625, 0.625], "hi": [1.125, 1.125]}],
+        "start": {"lo": [0.0, 0.0], "hi": [0.01, 0.01]},
+    }
+    env = TilesEnv(layout=from_dict(data), robot="point", eta=[0.25, 0.25], spec="G !obstacle")
+    problem = env.control_problem
+    grid = problem_grid(problem)
+    h, _ = observation_map(problem, grid, boundary="interior")
+    pts = np.array(np.meshgrid(*[np.arange(0, 2.0001, 0.125)] * 2)).reshape(2, -1).T
+    cells = grid.points_to_ids(pts, check=False)
+    readings = np.array([env._lookup(p) for p in pts])
+    assert h[cells, readings].all()
+    assert env._lookup(np.array([1.125, 0.8])) == 0 and env._lookup(np.array([0.625, 0.8])) == 1
