@@ -116,6 +116,9 @@ def test_environment_readings_and_truths_lie_in_h_and_p(case: tuple[dict[str, An
     h, _ = observation_map(problem, grid, boundary=str(problem.extra["observation_boundary"]))
     props, may, must = predicate_map(problem, grid)
     pts = _probe_points(data, eta)
+    # the grid's extent (its cells need not reach the arena's top: beyond, no input is enabled)
+    ext_lo, ext_hi = grid.first - grid.eta / 2, grid.last + grid.eta / 2
+    pts = pts[np.all((pts >= ext_lo) & (pts <= ext_hi), axis=1)]
     cells = grid.points_to_ids(pts, check=False)
     for p, c in zip(pts, cells, strict=True):
         reading = env._lookup(p)

@@ -169,11 +169,15 @@ def run_within_limits(
               f"in {stage})", file=sys.stderr)  # fmt: skip
         verdict, code = "died", EXIT_MEMORY if "memory" in lim.detail else EXIT_FAIL
     if report_path:
-        write_json_atomic(report_path, {
+        report = {
             "env_id": getattr(args, "env_id", None), "realizable": None, "certified": False,
             "controller_file": None, "stopped": verdict, "stage": stage,
             "timeout": timeout, "max_memory": cap, "seconds": round(lim.seconds, 4),
-        })  # fmt: skip
+        }  # fmt: skip
+        try:
+            write_json_atomic(report_path, report)
+        except (ControllerFileError, OSError) as exc:
+            print(f"abocd {command}: cannot write the report: {exc}", file=sys.stderr)
     return code, None
 
 

@@ -199,8 +199,10 @@ def check_tiles(sensor: TileSensor) -> None:
 def rounding_edges(grid: UniformGrid, dim: int) -> Array:
     """The cell edges of ``dim`` as the grid's own rounding sees them: ``edges[k]`` is the
     smallest float that :meth:`UniformGrid.points_to_indices` puts into cell ``k`` or above
-    (``k = 1..n-1``); ``edges[0] = -inf``, ``edges[n] = +inf``. Cell ``k`` holds exactly the
-    floats in ``[edges[k], edges[k+1])``."""
+    (``k = 1..n-1``); ``edges[0]`` is the grid's lower end ``first - eta / 2`` and ``edges[n]``
+    the float after its upper end ``last + eta / 2``. Cell ``k`` holds exactly the floats of the
+    grid's extent in ``[edges[k], edges[k+1])`` (points beyond the extent are off the grid: the
+    abstraction's domain ends there, no enabled input leads there)."""
     n = int(grid.n[dim])
     first, eta = float(grid.first[dim]), float(grid.eta[dim])
 
@@ -208,7 +210,8 @@ def rounding_edges(grid: UniformGrid, dim: int) -> Array:
         return int(np.floor((x - first + eta / 2) / eta))
 
     out = np.empty(n + 1)
-    out[0], out[n] = -np.inf, np.inf
+    out[0] = first - eta / 2
+    out[n] = np.nextafter(float(grid.last[dim]) + eta / 2, np.inf)
     for k in range(1, n):
         x = first + (k - 0.5) * eta
         while index(x) >= k:
@@ -248,21 +251,29 @@ def _interior_tile_map(sensor: TileSensor, grid: UniformGrid, dims: tuple[int, .
     hi_b = np.full(2, np.inf) if sensor.bounds is None else np.asarray(sensor.bounds.hi[:2])
     top = np.nextafter(hi_b, np.inf)  # arena points lie in [lo_b, top)
     below = np.nextafter(hi_b, -np.inf)  # where a point on the top face is read
-    h = np.zeros((int(np.prod(n)), sensor.n_observations), dtype=bool)
+    # per dimension, the coordinates the sensor reads for the arena points of each cell index
+    # (a cell with no arena point in a dimension keeps its own range: it is never reached)
+    lo_d, hi_d = [], []
+    for j in range(2):
+        lo, hi = edges[j][:-1], edges[j][1:]
+        a, b = np.maximum(lo, lo_b[j]), np.minimum(hi, top[j])
+        inside = a < b
+        lo_d.append(np.where(inside, np.minimum(a, below[j]), lo))
+        hi_d.append(np.where(inside, np.minimum(b, hi_b[j]), hi))
+    n0, n1 = int(n[0]), int(n[1])
+    h = np.zeros((n1, n0, sensor.n_observations), dtype=bool)
+    for box, colour in sensor.tiles:
+        mx = (box.lo[0] < hi_d[0]) & (box.hi[0] > lo_d[0])
+        my = (box.lo[1] < hi_d[1]) & (box.hi[1] > lo_d[1])
+        h[:, :, colour] |= my[:, None] & mx[None, :]
     coloured = [b for b, c in sensor.tiles if c != 0]
-    for j in range(int(n[1])):
-        for i in range(int(n[0])):
-            lo = np.array([edges[0][i], edges[1][j]])
-            hi = np.array([edges[0][i + 1], edges[1][j + 1]])
-            a, b = np.maximum(lo, lo_b), np.minimum(hi, top)
-            if np.all(a < b):  # the arena points of the cell, as the sensor reads them
-                lo, hi = np.minimum(a, below), np.minimum(b, hi_b)
-            c = i + j * int(n[0])
-            for box, colour in sensor.tiles:
-                if np.all((np.asarray(box.lo[:2]) < hi) & (np.asarray(box.hi[:2]) > lo)):
-                    h[c, colour] = True
+    for j in range(n1):
+        for i in range(n0):
+            lo = np.array([lo_d[0][i], lo_d[1][j]])
+            hi = np.array([hi_d[0][i], hi_d[1][j]])
             if not _covered_half_open(lo, hi, coloured):
-                h[c, 0] = True
+                h[j, i, 0] = True
+    h = h.reshape(n0 * n1, -1)  # cell i + j * n0
     return h
 
 

@@ -305,6 +305,14 @@ def build_problem_abstraction(
     )
     obs, obs_names = observation_map(problem, grid, boundary=observation_boundary)
     props, may, must = predicate_map(problem, grid)
+    for d in range(min(problem.start.dim, grid.dim)):
+        lo_g, hi_g = grid.first[d] - grid.eta[d] / 2, grid.last[d] + grid.eta[d] / 2
+        inside = lo_g <= problem.start.lo[d] <= problem.start.hi[d] <= hi_g
+        if not grid.period_mask[d] and not inside:
+            raise ProblemAbstractionError(
+                f"the start region [{problem.start.lo[d]}, {problem.start.hi[d]}] of dimension {d} "
+                f"is not inside the grid's cells [{lo_g}, {hi_g}]"
+            )
     init = initial_cells(problem, grid)
     if len(init) == 0:
         raise ProblemAbstractionError(f"no cell meets the start region {problem.start}")
