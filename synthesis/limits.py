@@ -199,7 +199,7 @@ def run_limited(
     ctx = mp.get_context("fork")
     recv, send = ctx.Pipe(duplex=False)
     t0 = time.perf_counter()
-    proc = ctx.Process(target=_child, args=(send, fn, args, kwargs, max_memory), daemon=True)
+    proc = ctx.Process(target=_child, args=(send, fn, args, kwargs, max_memory))
     proc.start()
     send.close()
     deadline = None if timeout is None else t0 + timeout

@@ -43,6 +43,14 @@ def test_run_limited_reports_results_errors_timeouts_and_memory() -> None:
         parse_memory("1k")
 
 
+def _nested() -> bool | None:
+    return ltlsynt_knowledge("G (r -> F g)", ["r"], ["g"], timeout=30).realizable
+
+
+def test_limited_runs_nest() -> None:
+    assert run_limited(_nested, timeout=60).value is True
+
+
 def test_ltlsynt_knowledge_engine_keeps_its_timeout(capsys) -> None:
     t0 = time.perf_counter()
     res = ltlsynt_knowledge(HARD, HARD_INS, HARD_OUTS, timeout=1.0)
