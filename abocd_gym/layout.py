@@ -65,7 +65,6 @@ ROBOT_KEYS: dict[str, type | tuple[type, ...]] = {
     "tau": (int, float),  # sampling time (s)
     "disturbance": list,  # bound on |w_i| per state dimension
     "eta": list,  # default abstraction resolution per state dimension
-    "substeps": int,  # RK4 steps per sampling period of the true simulator
     "episode_length": int,  # steps before truncation
     "heading_lattice": bool,  # unicycle: turns are exact multiples of eta[2], heading undisturbed
     "inputs": list,  # names of the robot's inputs to offer, in action order
@@ -231,6 +230,7 @@ def validate(layout: Layout) -> None:
     arena = layout.arena
     if arena.dim != 2:
         raise LayoutError(f"arena must be 2-dimensional, got lo={arena.lo}, hi={arena.hi}")
+    _check_box(arena, "arena")
     if not all(a < b for a, b in zip(arena.lo, arena.hi, strict=True)):
         raise LayoutError(f"arena is empty: lo={arena.lo}, hi={arena.hi}")
     colours = layout.colours
@@ -277,6 +277,8 @@ def validate(layout: Layout) -> None:
     tiles = layout.tiles
     for t in tiles:
         _check_box(t.box, f"tile {t.name!r}")
+        if not all(a < b for a, b in zip(t.box.lo, t.box.hi, strict=True)):
+            raise LayoutError(f"tile {t.name!r} has zero width ({_fmt(t.box)})")
         if not t.box.inside(arena):
             raise LayoutError(f"tile {t.name!r} ({_fmt(t.box)}) lies outside the arena")
     for a_i, a in enumerate(tiles):
@@ -297,7 +299,7 @@ def validate(layout: Layout) -> None:
             )
         _check_box(r.box, f"region {r.name!r}")
         if not all(a < b for a, b in zip(r.box.lo, r.box.hi, strict=True)):
-            raise LayoutError(f"region {r.name!r} is empty ({_fmt(r.box)})")
+            raise LayoutError(f"region {r.name!r} has zero width ({_fmt(r.box)})")
         if not r.box.inside(arena):
             raise LayoutError(f"region {r.name!r} ({_fmt(r.box)}) lies outside the arena")
     regs = layout.regions
@@ -335,6 +337,10 @@ def validate(layout: Layout) -> None:
                 isinstance(e, int | float) and not isinstance(e, bool) for e in v
             ):
                 raise LayoutError(f"{section}.{k} = {v!r} must be a list of numbers")
+            elif isinstance(v, list) and not all(math.isfinite(e) for e in v):
+                raise LayoutError(f"{section}.{k} = {v!r} has entries that are not finite")
+            elif isinstance(v, float) and not math.isfinite(v):
+                raise LayoutError(f"{section}.{k} = {v!r} is not a finite number")
 
 
 def _check_box(box: Box, what: str) -> None:
@@ -376,6 +382,17 @@ def _pairs(value: Any, what: str) -> tuple[tuple[str, Any], ...]:
     return tuple(value.items())
 
 
+def _number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _tables(data: Mapping[str, Any], key: str) -> list[Mapping[str, Any]]:
+    value = data.get(key, [])
+    if not isinstance(value, list) or not all(isinstance(e, Mapping) for e in value):
+        raise LayoutError(f"[[{key}]] must be an array of tables, got {value!r}")
+    return value
+
+
 def from_dict(data: Mapping[str, Any], source: str | None = None) -> Layout:
     """Build and validate a layout from parsed TOML data."""
     unknown = sorted(set(data) - TOP_KEYS)
@@ -388,6 +405,9 @@ def from_dict(data: Mapping[str, Any], source: str | None = None) -> Layout:
         raise LayoutError("layout has no [arena]")
     if "start" not in data:
         raise LayoutError("layout has no [start]")
+    for key in ("arena", "start", "tiles"):
+        if key in data and not isinstance(data[key], Mapping):
+            raise LayoutError(f"[{key}] must be a table, got {data[key]!r}")
     colours = data.get("colours", ["plain"])
     if not isinstance(colours, list) or not all(isinstance(c, str) for c in colours):
         raise LayoutError(f"colours must be a list of names, got {colours!r}")
@@ -415,8 +435,8 @@ def from_dict(data: Mapping[str, Any], source: str | None = None) -> Layout:
             raise LayoutError("tiles.legend must be a table")
         for k in ("origin", "size"):
             v = t[k]
-            if not isinstance(v, list) or len(v) != 2:
-                raise LayoutError(f"tiles.{k} must be a list of two numbers, got {v!r}")
+            if not isinstance(v, list) or len(v) != 2 or not all(_number(e) for e in v):
+                raise LayoutError(f"tiles.{k} must be a list of two finite numbers, got {v!r}")
         grid = TileGrid(
             origin=(float(t["origin"][0]), float(t["origin"][1])),
             size=(float(t["size"][0]), float(t["size"][1])),
@@ -424,13 +444,13 @@ def from_dict(data: Mapping[str, Any], source: str | None = None) -> Layout:
             rows=tuple(r.replace(" ", "") for r in t["rows"]),
         )
     extra_tiles = []
-    for i, t in enumerate(data.get("tile", [])):
+    for i, t in enumerate(_tables(data, "tile")):
         name = str(t.get("name", f"tile[{i}]"))
         if "colour" not in t:
             raise LayoutError(f"tile {name!r} has no 'colour'")
         extra_tiles.append(Tile(name, _box(t, f"tile {name!r}"), str(t["colour"])))
     regions = []
-    for i, r in enumerate(data.get("region", [])):
+    for i, r in enumerate(_tables(data, "region")):
         name = str(r.get("name", f"region[{i}]"))
         if "proposition" not in r:
             raise LayoutError(f"region {name!r} has no 'proposition'")
@@ -493,6 +513,8 @@ def load(path: str | Path | Layout) -> Layout:
                 f"{', '.join(builtin_layouts())}"
             )
         return loads(res.read_text(encoding="utf-8"), source=f"builtin:{p.name}")
+    if p.is_dir():
+        raise LayoutError(f"layout {str(p)!r} is a directory, not a layout file")
     if not p.is_file():
         raise LayoutError(f"layout file {str(p)!r} does not exist")
     return loads(p.read_text(encoding="utf-8"), source=str(p))

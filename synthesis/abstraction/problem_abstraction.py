@@ -1,10 +1,12 @@
 """From a :class:`ControlProblem` to the finite abstract system of the paper (Sec. 4).
 
 The transition relation is the SCOTS-style grid abstraction of
-:mod:`synthesis.abstraction.relation`: the nominal post ``x_dot = rhs(x, u)`` integrated with RK4,
-the disturbance ``|w_i| <= disturbance[i]`` and the cell spread handled by the general Lipschitz
-growth bound. Leaving the arena (in the position coordinates) takes a pair out of domain: the input
-is not enabled there.
+:mod:`synthesis.abstraction.relation`: the nominal post is the problem's exact ``flow`` (the
+robot's own step in closed form) or, without one, ``x_dot = rhs(x, u)`` integrated with RK4; the
+disturbance ``|w_i| <= disturbance[i]`` and the cell spread are handled by the Lipschitz growth
+bound with a validated matrix exponential
+(:func:`synthesis.abstraction.growth.validated_growth_bound`). Leaving the arena (in the position
+coordinates) takes a pair out of domain: the input is not enabled there.
 
 The observation map ``H^`` and the predicate map are non-deterministic, computed from the closed
 cell boxes (Thm. 2): a cell produces every observation some point of it can produce, and may
@@ -15,19 +17,20 @@ meeting ``problem.start``.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from synthesis.abstraction.errors import ProblemAbstractionError
+from synthesis.abstraction.errors import AbstractionTooLarge, ProblemAbstractionError
 from synthesis.abstraction.grid import UniformGrid
-from synthesis.abstraction.growth import lipschitz_growth_bound
-from synthesis.abstraction.integrate import rk4_post
-from synthesis.abstraction.maps import observation_map, predicate_map
+from synthesis.abstraction.growth import validated_growth_bound
+from synthesis.abstraction.integrate import PostMap, rk4_post
+from synthesis.abstraction.maps import observation_map, predicate_map, rounding_edges
 from synthesis.abstraction.relation import Abstraction, abstract
 from synthesis.finite_system import FiniteSystem
-from synthesis.problem import ControlProblem
+from synthesis.problem import ControlProblem, NoisyPositionSensor
 
 Array = np.ndarray
 
@@ -64,6 +67,112 @@ class ProblemAbstraction:
         return sys
 
 
+def problem_post(problem: ControlProblem) -> PostMap:
+    """The nominal sampled post ``x -> x(tau)``: ``problem.flow`` (exact) when given, else RK4
+    of ``problem.rhs`` in ``problem.integration_steps`` steps (``problem.integration``)."""
+    tau = float(problem.tau)
+    if not (np.isfinite(tau) and tau > 0):
+        raise ProblemAbstractionError(f"tau must be a finite positive number, got {tau}")
+    flow = problem.flow
+    if flow is None:
+        return rk4_post(problem.rhs, tau, int(problem.integration_steps))
+
+    def post(x: Array, u: Array) -> Array:
+        return np.asarray(flow(np.asarray(x, dtype=float), np.asarray(u, dtype=float), tau))
+
+    return post
+
+
+def dynamics_key(problem: ControlProblem) -> str:
+    """Every parameter of the robot's step that the abstraction was built for, as one line (it
+    goes into the digest: the same grid maps for another integration, sampling time, input set,
+    disturbance or robot model are another abstraction)."""
+    model = problem.extra.get("robot", problem.rhs.__qualname__)
+    return (
+        f"model={model};integration={problem.integration};tau={float(problem.tau)!r};"
+        f"inputs={[[float(c) for c in u] for u in problem.inputs]!r};"
+        f"disturbance={[float(v) for v in problem.disturbance]!r};"
+        f"lattice={list(problem.lattice_dims)}:{float(problem.lattice_tolerance)!r}"
+    )
+
+
+# bytes per (cell, input) pair while the relation is built and expanded (the box corner, its
+# code, the chunk buffers and the CSR successor lists the engines read), and per cell
+_BYTES_PER_PAIR = 96
+_BYTES_PER_CELL = 64
+
+
+def _cells_along(lb: float, ub: float, eta: float) -> float:
+    return math.floor((ub - lb) / eta) + 2.0
+
+
+def estimate_abstraction_bytes(
+    problem: ControlProblem, eta: float | tuple[float, ...] | None = None
+) -> tuple[float, str]:
+    """About how many bytes the abstraction of ``problem`` needs, and the sizes behind it (cells,
+    inputs, observations), from the bounds alone: nothing is allocated."""
+    e = problem.eta if eta is None else eta
+    e_t = np.broadcast_to(np.asarray(e, dtype=float), (problem.state_dim,))
+    if not np.all(np.isfinite(e_t) & (e_t > 0)):
+        raise ProblemAbstractionError(f"eta must be finite and positive, got {e_t.tolist()}")
+    cells = 1.0
+    for d, (lb, ub, h) in enumerate(zip(problem.state_lb, problem.state_ub, e_t, strict=True)):
+        periodic = d in problem.periodic
+        cells *= max(1.0, round((ub - lb) / h)) if periodic else _cells_along(lb, ub, float(h))
+    sensor = problem.sensor
+    if isinstance(sensor, NoisyPositionSensor):
+        n_obs = 1.0
+        for lb, ub, h in zip(sensor.lb, sensor.ub, sensor.eta, strict=True):
+            if not (math.isfinite(h) and h > 0):
+                raise ProblemAbstractionError(f"measurement eta must be positive, got {sensor.eta}")
+            n_obs *= _cells_along(lb, ub, float(h))
+    else:
+        n_obs = float(sensor.n_observations)
+    pairs = cells * len(problem.inputs)
+    need = pairs * _BYTES_PER_PAIR + cells * _BYTES_PER_CELL + cells * n_obs
+    what = f"{cells:.3g} cells x {len(problem.inputs)} inputs, {n_obs:.3g} observations"
+    return need, what
+
+
+def check_finite(problem: ControlProblem) -> None:
+    """:class:`ProblemAbstractionError` naming the first parameter that is not a finite number."""
+    fields: list[tuple[str, object]] = [
+        ("state_lb", problem.state_lb),
+        ("state_ub", problem.state_ub),
+        ("eta", problem.eta),
+        ("inputs", problem.inputs),
+        ("tau", problem.tau),
+        ("disturbance", problem.disturbance),
+    ]
+    for name, value in fields:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ProblemAbstractionError(f"{name} must be numbers, got {value!r}") from None
+        if not np.all(np.isfinite(arr)):
+            raise ProblemAbstractionError(f"{name} must be finite, got {arr.tolist()}")
+
+
+def check_abstraction_size(
+    problem: ControlProblem, eta: float | tuple[float, ...] | None, max_bytes: int | None
+) -> None:
+    """:class:`AbstractionTooLarge` when the abstraction would need more than ``max_bytes``."""
+    if max_bytes is None:
+        return
+    need, what = estimate_abstraction_bytes(problem, eta)
+    if need > max_bytes:
+        raise AbstractionTooLarge(
+            f"the abstraction would need about {_gib(need)} ({what}), more than the memory "
+            f"limit of {_gib(max_bytes)}: coarsen eta (or measurement_eta)",
+            int(min(need, 2**62)),
+            int(max_bytes),
+        )
+
+
+def _gib(n: float) -> str:
+    return f"{n / (1 << 30):.3g} GiB"
+
+
 def problem_grid(
     problem: ControlProblem, eta: float | tuple[float, ...] | None = None
 ) -> UniformGrid:
@@ -89,8 +198,11 @@ def initial_cells(problem: ControlProblem, grid: UniformGrid) -> Array:
                 ok |= (c - h + k * per <= b) & (c + h + k * per >= a)
             if b - a >= per:
                 ok[:] = True
-        else:
-            ok = (c - h <= b) & (c + h >= a)
+        else:  # the closed cell, and the floats the grid rounds into it (they may differ by an ulp)
+            e = rounding_edges(grid, d)
+            f_lo, f_hi = np.minimum(e[:-1], c - h), np.maximum(np.nextafter(e[1:], -np.inf), c + h)
+            f_lo[0], f_hi[-1] = c[0] - h, c[-1] + h
+            ok = (f_lo <= b) & (f_hi >= a)
         mask &= ok[idx[:, d]]
     return np.flatnonzero(mask)
 
@@ -150,12 +262,17 @@ def build_problem_abstraction(
     progress: bool = False,
     chunk_pairs: int = 8192,
     observation_boundary: str | None = None,
+    max_bytes: int | None = None,
 ) -> ProblemAbstraction:
     """Grid, box-form transition relation, observation and predicate maps, initial cells.
 
     ``observation_boundary``: see :func:`observation_map`; ``None`` takes the problem's own
     ``extra["observation_boundary"]`` (the convention its sensor follows), else ``"closed"``.
+    ``max_bytes``: refuse (:class:`AbstractionTooLarge`, with the size it would need) before
+    building anything when the estimate (:func:`estimate_abstraction_bytes`) exceeds it.
     """
+    check_finite(problem)
+    check_abstraction_size(problem, eta, max_bytes)
     if observation_boundary is None:
         observation_boundary = str(problem.extra.get("observation_boundary", "closed"))
     t_wall = time.perf_counter()
@@ -166,9 +283,8 @@ def build_problem_abstraction(
         raise ProblemAbstractionError(
             f"disturbance has {len(problem.disturbance)} entries, the state {n}"
         )
-    steps = int(problem.integration_steps)
-    post = rk4_post(problem.rhs, problem.tau, steps)
-    radius = lipschitz_growth_bound(problem.lipschitz, problem.disturbance, problem.tau, steps)
+    post = problem_post(problem)
+    radius = validated_growth_bound(problem.lipschitz, problem.disturbance, problem.tau)
     dom_lo = np.full(n, np.nan)
     dom_hi = np.full(n, np.nan)
     for d in problem.position_dims:
@@ -189,11 +305,21 @@ def build_problem_abstraction(
     )
     obs, obs_names = observation_map(problem, grid, boundary=observation_boundary)
     props, may, must = predicate_map(problem, grid)
+    for d in range(min(problem.start.dim, grid.dim)):
+        lo_g, hi_g = grid.first[d] - grid.eta[d] / 2, grid.last[d] + grid.eta[d] / 2
+        inside = lo_g <= problem.start.lo[d] <= problem.start.hi[d] <= hi_g
+        if not grid.period_mask[d] and not inside:
+            raise ProblemAbstractionError(
+                f"the start region [{problem.start.lo[d]}, {problem.start.hi[d]}] of dimension {d} "
+                f"is not inside the grid's cells [{lo_g}, {hi_g}]"
+            )
     init = initial_cells(problem, grid)
     if len(init) == 0:
         raise ProblemAbstractionError(f"no cell meets the start region {problem.start}")
     meta: dict[str, object] = {
         "problem": problem.name,
+        "dynamics": dynamics_key(problem),
+        "integration": problem.integration,
         "eta": tuple(float(v) for v in grid.eta),
         "grid_cells": tuple(int(v) for v in grid.n),
         "n_transitions": abs_.n_transitions,
@@ -213,9 +339,15 @@ def abstract_problem(
     *,
     progress: bool = False,
     observation_boundary: str | None = None,
+    max_bytes: int | None = None,
 ) -> FiniteSystem:
-    """The finite abstract system ``S^`` (with ``H^`` and the predicate map) of ``problem``."""
+    """The finite abstract system ``S^`` (with ``H^`` and the predicate map) of ``problem``
+    (``max_bytes``: see :func:`build_problem_abstraction`)."""
     pa = build_problem_abstraction(
-        problem, eta, progress=progress, observation_boundary=observation_boundary
+        problem,
+        eta,
+        progress=progress,
+        observation_boundary=observation_boundary,
+        max_bytes=max_bytes,
     )
     return pa.to_finite_system()
