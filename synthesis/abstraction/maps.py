@@ -267,12 +267,24 @@ def _interior_tile_map(sensor: TileSensor, grid: UniformGrid, dims: tuple[int, .
         my = (box.lo[1] < hi_d[1]) & (box.hi[1] > lo_d[1])
         h[:, :, colour] |= my[:, None] & mx[None, :]
     coloured = [b for b, c in sensor.tiles if c != 0]
-    for j in range(n1):
-        for i in range(n0):
-            lo = np.array([lo_d[0][i], lo_d[1][j]])
-            hi = np.array([hi_d[0][i], hi_d[1][j]])
-            if not _covered_half_open(lo, hi, coloured):
-                h[j, i, 0] = True
+    # plain floor: a cell meeting no coloured tile reads it, a cell inside one coloured tile does
+    # not; only the cells between the two (several tiles, none containing the cell) need the
+    # exact cover test
+    meets_any = np.zeros((n1, n0), dtype=bool)
+    inside_one = np.zeros((n1, n0), dtype=bool)
+    for box in coloured:
+        mx = (box.lo[0] < hi_d[0]) & (box.hi[0] > lo_d[0])
+        my = (box.lo[1] < hi_d[1]) & (box.hi[1] > lo_d[1])
+        meets_any |= my[:, None] & mx[None, :]
+        ix = (box.lo[0] <= lo_d[0]) & (box.hi[0] >= hi_d[0])
+        iy = (box.lo[1] <= lo_d[1]) & (box.hi[1] >= hi_d[1])
+        inside_one |= iy[:, None] & ix[None, :]
+    h[:, :, 0] |= ~meets_any
+    for j, i in zip(*np.nonzero(meets_any & ~inside_one), strict=True):
+        lo = np.array([lo_d[0][i], lo_d[1][j]])
+        hi = np.array([hi_d[0][i], hi_d[1][j]])
+        if not _covered_half_open(lo, hi, coloured):
+            h[j, i, 0] = True
     h = h.reshape(n0 * n1, -1)  # cell i + j * n0
     return h
 
