@@ -25,6 +25,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="abocd",
         description="Certified output-feedback control versus learned control.",
     )
+    from abocd import __version__
+
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         try:
