@@ -145,8 +145,8 @@ def test_bound_gives_unknown():
 
 def test_cli(capsys):
     assert cli_main(["ltlsynt", "--formula", "G(o <-> i)", "--ins", "i", "--outs", "o"]) == 0
-    assert capsys.readouterr().out.strip() == "REALIZABLE"
-    assert cli_main(["ltlsynt", "--formula", "G(o <-> X i)", "--ins", "i", "--outs", "o"]) == 0
+    assert capsys.readouterr().out.splitlines()[0] == "REALIZABLE"
+    assert cli_main(["ltlsynt", "--formula", "G(o <-> X i)", "--ins", "i", "--outs", "o"]) == 1
     assert capsys.readouterr().out.strip() == "UNREALIZABLE"
     assert cli_main(["ltlsynt", "--formula", "G(o <-> k)", "--ins", "i", "--outs", "o"]) == 2
     err = capsys.readouterr().err
@@ -161,8 +161,8 @@ def test_engines_agree_through_the_cli(case, capsys):
     expected = "REALIZABLE" if case["realizable"] else "UNREALIZABLE"
     for engine in ("knowledge", "sat"):
         argv = ["ltlsynt", "--formula", case["formula"], "--ins", ",".join(case["inputs"]),
-                "--outs", ",".join(case["outputs"]), "--engine", engine]
-        assert cli_main(argv) == 0
+                "--outs", ",".join(case["outputs"]), "--engine", engine, "--realizability"]
+        assert cli_main(argv) == (0 if case["realizable"] else 1)
         assert capsys.readouterr().out.strip() == expected
 
 
@@ -175,6 +175,6 @@ def test_cli_unknown_and_report(tmp_path, capsys):
         "ltlsynt", "--formula", case["formula"], "--ins", ",".join(case["inputs"]),
         "--outs", ",".join(case["outputs"]), "--max-states", "1", "--report", str(rep),
     ])
-    assert rc == 1
+    assert rc == 2  # Spot's ltlsynt: 2 = error or undecided
     assert capsys.readouterr().out.strip() == "UNKNOWN"
     assert json.loads(rep.read_text())["bound_reached"] is True

@@ -199,7 +199,7 @@ def parse_tlsf(text: str, src: str = "<tlsf>") -> TLSFSpec:
     if info is None or main is None:
         raise TLSFError(f"{src}: not a TLSF specification (an INFO and a MAIN section needed)")
     fields: dict[str, str] = {}
-    for m in re.finditer(r"\b([A-Z]+)\s*:\s*(\"[^\"]*\"|[^\n]*)", info):
+    for m in re.finditer(r"\b([A-Z]+)\s*:\s*(\"[^\"]*\"|\w+(?:\s*,\s*\w+)*)", info):
         fields[m.group(1)] = m.group(2).strip().strip('"').strip()
     sem_text = fields.get("SEMANTICS", "").replace(" ", "").lower()
     if sem_text not in _SEMANTICS:
