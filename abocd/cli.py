@@ -14,6 +14,7 @@ COMMANDS = (
     "synthesize",
     "verify",
     "ltlsynt",
+    "export",
     "train_ppo",
     "evaluate",
     "compare",

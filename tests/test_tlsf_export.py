@@ -138,3 +138,23 @@ def test_hoa_and_table_keep_undefined_entries_out():
     rows = to_table(m).splitlines()[2:]
     assert len(rows) == int((m.action >= 0).sum())
     assert all(re.fullmatch(r"\d+\t\d+\t\d+\t\d+", r) for r in rows)
+
+
+def test_abocd_export_formats(tmp_path, capsys):
+    from synthesis.controller.file_format import save_controller
+
+    rng = np.random.default_rng(7)
+    m = _random_mealy(rng, 3, 5, 3)
+    path = save_controller(tmp_path / "c.json", m, problem_info={"input_names": ["a", "b", "c"]},
+                           system_digest="0" * 64, formula="G F p")
+    assert cli_main(["export", str(path), "--format", "table"]) == 0
+    rows = capsys.readouterr().out.splitlines()[2:]
+    assert len(rows) == int((m.action >= 0).sum()) and rows[0].split("\t")[2] in "abc"
+    out = tmp_path / "c.aag"
+    assert cli_main(["export", str(path), "--format", "aiger", "-o", str(out)]) == 0
+    header = out.read_text().split()[:6]
+    assert header[:5] == ["aag", header[1], "3", "2", "2"]  # 3 obs bits, 2 latches, 2 out bits
+    assert cli_main(["export", str(path), "--format", "hoa"]) == 0
+    assert spot.automaton(capsys.readouterr().out).num_states() == 3
+    assert cli_main(["export", str(tmp_path / "missing.json")]) == 2
+    assert "does not exist" in capsys.readouterr().err
