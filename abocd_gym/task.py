@@ -14,16 +14,59 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from synthesis.automata.ltl import parse_formula
-from synthesis.automata.monitor import Monitor, monitor
+from synthesis.automata.hoa_text import hoa_name, read_dba_hoa
+from synthesis.automata.monitor import Monitor
 from synthesis.problem import Box
 
 Array = np.ndarray
 
 DEFAULT_SPEC = "G !obstacle & G F pickup & G F dropoff"
+#: the task automata shipped for the registered environments (``scripts/make_task_automata.py``)
+AUTOMATA_DIR = Path(__file__).resolve().parent / "automata"
+
+
+def normalise_spec(spec: str) -> str:
+    """``spec`` with its whitespace collapsed (the key of a shipped automaton)."""
+    return " ".join(str(spec).split())
+
+
+def shipped_monitor(spec: str, propositions: Sequence[str]) -> Monitor | None:
+    """The monitor of ``spec`` over ``propositions`` from a shipped HOA file (no Spot), or
+    ``None`` when none was shipped for exactly this formula text and proposition list."""
+    want = normalise_spec(spec)
+    for path in sorted(AUTOMATA_DIR.glob("*.hoa")):
+        text = path.read_text()
+        if hoa_name(text) != want:
+            continue
+        aut = read_dba_hoa(text)
+        if aut.propositions == tuple(propositions):
+            return Monitor(aut)
+    return None
+
+
+def task_monitor(spec: str, propositions: Sequence[str]) -> Monitor:
+    """The shipped monitor of ``spec`` if there is one, else Spot's translation (a custom
+    ``spec=`` needs Spot: ``pip install spottl``, Linux x86_64 wheels or a source build)."""
+    mon = shipped_monitor(spec, propositions)
+    if mon is not None:
+        return mon
+    try:
+        import spot  # noqa: F401
+    except ImportError:
+        raise RuntimeError(
+            f"the task formula {spec!r} is not one of the shipped task automata, and "
+            "translating it needs Spot (pip install spottl; wheels for Linux x86_64, else a "
+            "source build); the registered environments' own formulas need no Spot"
+        ) from None
+    from synthesis.automata.ltl import parse_formula
+    from synthesis.automata.monitor import monitor
+
+    parse_formula(spec, propositions)  # FormulaError names unknown propositions
+    return monitor(spec, propositions)
 
 
 @dataclass(frozen=True)
@@ -62,8 +105,7 @@ class TaskMonitor:
     ) -> None:
         self.spec = spec
         self.propositions = tuple(sorted(predicates))
-        parse_formula(spec, self.propositions)  # FormulaError names unknown propositions
-        self.monitor: Monitor = monitor(spec, self.propositions)
+        self.monitor: Monitor = task_monitor(spec, self.propositions)
         self.predicates = {p: tuple(predicates[p]) for p in self.propositions}
         self.arena = arena
         self.outside = outside

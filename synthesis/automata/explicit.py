@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-from synthesis.automata.ltl import FormulaError
+from synthesis.automata.errors import FormulaError
 from synthesis.automata.scc import strongly_connected_components
 
 #: Letters are enumerated explicitly; beyond this many propositions that is unreasonable.

@@ -12,6 +12,8 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 import spot
 
+from synthesis.automata.errors import FormulaError  # re-exported; its home needs no Spot
+
 __all__ = [
     "FormulaError",
     "parse_formula",
@@ -25,10 +27,6 @@ __all__ = [
 # Next and strong next (equivalent on infinite words); ``op_strong_X`` is not exported by every
 # Spot build, so take its kind from a parsed formula.
 _X_KINDS = (spot.op_X, spot.formula("X[!]a").kind())
-
-
-class FormulaError(ValueError):
-    """A formula that does not parse, uses an unknown proposition, or is unsupported."""
 
 
 def parse_formula(

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
-import spot
 
+from synthesis.automata.errors import FormulaError
 from synthesis.automata.explicit import AutomatonError, ExplicitAutomaton, letter_of
-from synthesis.automata.ltl import FormulaError
 from synthesis.automata.scc import strongly_connected_components
-from synthesis.automata.translate import deterministic_buchi
+
+if TYPE_CHECKING:  # Spot is needed only to translate a formula, not to run a monitor
+    import spot
 
 
 class Monitor:
@@ -83,7 +85,9 @@ class Monitor:
 
 def monitor(formula: str | spot.formula, propositions: Sequence[str] | None = None) -> Monitor:
     """The reward machine of ``formula`` (``FormulaError`` if it has no deterministic Buchi
-    automaton, i.e. is not a recurrence property)."""
+    automaton, i.e. is not a recurrence property). Needs Spot (translation)."""
+    from synthesis.automata.translate import deterministic_buchi
+
     aut = deterministic_buchi(formula, propositions)
     if aut is None:
         raise FormulaError(

@@ -1,0 +1,79 @@
+"""The registered environments run without Spot: their task automata ship as HOA files."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+import abocd_gym
+from abocd_gym.task import AUTOMATA_DIR, normalise_spec, shipped_monitor
+from synthesis.automata.hoa_text import read_dba_hoa, write_dba_hoa
+
+BLOCK_SPOT = """
+import sys
+class _Block:
+    def find_spec(self, name, path=None, target=None):
+        if name == "spot" or name.startswith("spot.") or name in ("buddy", "_spot"):
+            raise ImportError(f"blocked: {name}")
+        return None
+sys.meta_path.insert(0, _Block())
+"""
+
+
+def _run(code: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", BLOCK_SPOT + textwrap.dedent(code)],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_gym_make_never_imports_spot():
+    ids = list(abocd_gym.ENV_IDS)
+    r = _run(f"""
+        import gymnasium as gym
+        from gymnasium.utils.env_checker import check_env
+        import abocd_gym
+        for env_id in {ids!r}:
+            env = gym.make(env_id)
+            obs, info = env.reset(seed=0)
+            for _ in range(5):
+                obs, r, term, trunc, info = env.step(env.action_space.sample())
+            check_env(env.unwrapped, skip_render_check=True)
+        assert "spot" not in sys.modules
+        print("ok")
+    """)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().endswith("ok")
+
+
+def test_custom_spec_without_spot_says_so():
+    r = _run("""
+        import gymnasium as gym
+        import abocd_gym
+        try:
+            gym.make("ABoCD-PointTiles-v0", spec="G !obstacle & G F pickup")
+        except RuntimeError as exc:
+            print("ERR", exc)
+    """)
+    assert "ERR" in r.stdout and "needs Spot" in r.stdout and "spottl" in r.stdout
+
+
+@pytest.mark.parametrize("path", sorted(AUTOMATA_DIR.glob("*.hoa")), ids=lambda p: p.stem)
+def test_shipped_automata_equal_spots_translation(path):
+    from synthesis.automata.monitor import monitor
+
+    aut = read_dba_hoa(path.read_text())
+    spec = normalise_spec(path.read_text().split('name: "')[1].split('"')[0])
+    fresh = monitor(spec, aut.propositions)
+    ours = shipped_monitor(spec, aut.propositions)
+    assert ours is not None
+    assert np.array_equal(ours.next_state, fresh.next_state)
+    assert np.array_equal(ours.accepting, fresh.accepting)
+    assert np.array_equal(ours.violating, fresh.violating)
+    # the writer and the reader are inverse, and Spot reads the file as the same language
+    assert read_dba_hoa(write_dba_hoa(fresh.automaton, spec)).edges == fresh.automaton.edges
+    import spot
+
+    assert spot.are_equivalent(spot.automaton(path.read_text()), spot.formula(spec))
