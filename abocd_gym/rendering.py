@@ -199,46 +199,59 @@ class Renderer:
             self.clock = None
 
 
+def ansi_background(layout: Layout, resolution: float = 0.25) -> list[list[str]]:
+    """The static part of :func:`ansi_map` (tiles and regions), top row first; computed once
+    per environment (vectorised over the squares), so each frame only places the robot."""
+    a = layout.arena
+    nx = max(int(round((a.hi[0] - a.lo[0]) / resolution)), 1)
+    ny = max(int(round((a.hi[1] - a.lo[1]) / resolution)), 1)
+    index = {c: i for i, c in enumerate(layout.colours)}
+    ii, jj = np.meshgrid(np.arange(nx), np.arange(ny - 1, -1, -1))
+    pts = np.column_stack([a.lo[0] + (ii.ravel() + 0.5) * resolution,
+                           a.lo[1] + (jj.ravel() + 0.5) * resolution])
+    chars = np.full(len(pts), ".", dtype="<U1")
+    done = np.zeros(len(pts), dtype=bool)
+    for t in layout.tiles:  # the first tile that contains a square decides it
+        hit = ~done & t.box.contains(pts)
+        chars[hit] = "." if index[t.colour] == 0 else t.colour[0].lower()
+        done |= hit
+    done[:] = False
+    for reg in layout.regions:  # the first region that contains a square overrides the tile
+        hit = ~done & reg.box.contains(pts)
+        chars[hit] = "#" if reg.proposition == "obstacle" else reg.proposition[0].upper()
+        done |= hit
+    return [list(row) for row in chars.reshape(ny, nx)]
+
+
 def ansi_map(
     layout: Layout,
     state: Array | None,
     resolution: float = 0.25,
+    background: list[list[str]] | None = None,
 ) -> str:
     """A text map, one character per ``resolution``-sized square, top row first.
 
     Tiles show the first letter of their colour in lower case (``.`` plain), regions override
     them (``#`` obstacle, the upper-case first letter of other propositions), and the robot is
-    ``@`` (or an arrow ``> ^ < v`` giving its heading).
+    ``@`` (or an arrow ``> ^ < v`` giving its heading). ``background``: a cached
+    :func:`ansi_background` of the same layout and resolution.
     """
     a = layout.arena
-    nx = max(int(round((a.hi[0] - a.lo[0]) / resolution)), 1)
-    ny = max(int(round((a.hi[1] - a.lo[1]) / resolution)), 1)
-    index = {c: i for i, c in enumerate(layout.colours)}
-    tiles = layout.tiles
+    grid = background if background is not None else ansi_background(layout, resolution)
+    ny, nx = len(grid), len(grid[0])
     rx = ry = None
     if state is not None:
         rx = int(math.floor((state[0] - a.lo[0]) / resolution))
         ry = int(math.floor((state[1] - a.lo[1]) / resolution))
     lines = []
     for j in range(ny - 1, -1, -1):
-        row = []
-        for i in range(nx):
-            p = np.array([[a.lo[0] + (i + 0.5) * resolution, a.lo[1] + (j + 0.5) * resolution]])
-            ch = "."
-            for t in tiles:
-                if t.box.contains(p)[0]:
-                    ch = "." if index[t.colour] == 0 else t.colour[0].lower()
-                    break
-            for reg in layout.regions:
-                if reg.box.contains(p)[0]:
-                    ch = "#" if reg.proposition == "obstacle" else reg.proposition[0].upper()
-                    break
-            if (i, j) == (rx, ry):
-                ch = "@"
-                if state is not None and len(state) > 2:
-                    k = int(round(float(state[2]) / (math.pi / 2))) % 4
-                    ch = ">^<v"[k]
-            row.append(ch)
+        row = list(grid[ny - 1 - j])
+        if j == ry and rx is not None and 0 <= rx < nx:
+            ch = "@"
+            if state is not None and len(state) > 2:
+                k = int(round(float(state[2]) / (math.pi / 2))) % 4
+                ch = ">^<v"[k]
+            row[rx] = ch
         lines.append("".join(row))
     outside = state is not None and not (0 <= rx < nx and 0 <= ry < ny)
     legend = (

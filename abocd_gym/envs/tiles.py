@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 from abocd_gym.dynamics import Dynamics, make_dynamics, simulate, wrap_angle
 from abocd_gym.layout import Layout, load
-from abocd_gym.rendering import Renderer, ansi_map
+from abocd_gym.rendering import Renderer, ansi_background, ansi_map
 from abocd_gym.sensors import TileLookup, measure_position
 from abocd_gym.task import DEFAULT_SPEC, TaskMonitor
 from synthesis.problem import Box, ControlProblem, NoisyPositionSensor, TileSensor
@@ -344,6 +344,7 @@ class TilesEnv(gym.Env):
         self.violations = 0
         self.trail: list[Array] = []
         self._renderer: Renderer | None = None
+        self._ansi_background: list[list[str]] | None = None
 
     # --- the control problem -------------------------------------------------------------------
 
@@ -441,7 +442,11 @@ class TilesEnv(gym.Env):
             )
             return None
         if self.render_mode == "ansi":
-            return ansi_map(self.layout, self.state, resolution=min(float(self.eta[0]), 0.25))
+            res = min(float(self.eta[0]), 0.25)
+            if self._ansi_background is None:  # static: tiles and regions, computed once
+                self._ansi_background = ansi_background(self.layout, res)
+            return ansi_map(self.layout, self.state, resolution=res,
+                            background=self._ansi_background)
         if self._renderer is None:
             self._renderer = Renderer(self.layout)
         if self.render_mode == "rgb_array":
