@@ -181,6 +181,15 @@ class Renderer:
             pygame.display.init()
             pygame.display.set_caption(f"abocd: {self.layout.name}")
             self.window = pygame.display.set_mode((self.width, self.height))
+            driver = pygame.display.get_driver()
+            if driver in ("dummy", "offscreen"):
+                import warnings
+
+                warnings.warn(
+                    f"render_mode='human' has no display (SDL video driver {driver!r}): the "
+                    "frames are drawn off-screen; use render_mode='rgb_array' or 'ansi' instead",
+                    RuntimeWarning, stacklevel=3,
+                )
             self.clock = pygame.time.Clock()
         pygame.event.pump()
         self.window.blit(self.frame(state, trail), (0, 0))

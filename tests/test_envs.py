@@ -26,6 +26,7 @@ INFO_KEYS = {
     "true_props",
     "violation",
     "cost",
+    "cost_sum",
     "accepting",
     "accepting_visits",
     "violations",
@@ -456,3 +457,28 @@ def test_abstraction_cells_align_with_tiles_and_regions(env_id: str) -> None:
         inside = np.all((lo >= blo - eps) & (hi <= bhi + eps), axis=1)
         overlap = np.all((lo < bhi - eps) & (blo + eps < hi), axis=1)
         assert np.array_equal(inside, overlap), b
+
+
+def test_no_termination_counts_cost_every_violating_step_and_keeps_the_robot_inside():
+    """terminate_on_violation=False: every violating step costs 1, the robot stays put in the
+    arena (the violating move is undone), and cost_limit ends the episode."""
+    env = gym.make("ABoCD-PointTiles-v0", terminate_on_violation=False)
+    env.reset(seed=0)
+    arena = env.unwrapped.layout.arena
+    costs = []
+    for _ in range(30):  # north-east into the wall, again and again
+        _, _, term, trunc, info = env.step(0)
+        costs.append(info["cost"])
+        x, y = info["state"][:2]
+        assert arena.lo[0] <= x <= arena.hi[0] and arena.lo[1] <= y <= arena.hi[1]
+        assert not term
+    assert sum(costs) >= 20 and info["cost_sum"] == sum(costs) == info["violations"]
+    env = gym.make("ABoCD-PointTiles-v0", terminate_on_violation=False, cost_limit=2)
+    env.reset(seed=0)
+    for k in range(30):
+        _, _, term, _, info = env.step(0)
+        if term:
+            break
+    assert term and info["cost_sum"] == 3.0
+    with pytest.raises(ValueError, match="cost_limit"):
+        gym.make("ABoCD-PointTiles-v0", cost_limit=-1)

@@ -79,19 +79,21 @@ def test_leaving_the_arena_is_a_violation() -> None:
     assert term and r == -3.0 and info["cost"] == 1.0
 
 
-def test_violations_without_termination_are_counted_and_the_monitor_restarts() -> None:
+def test_violations_without_termination_are_counted_and_the_move_is_undone() -> None:
     env = point_env(terminate_on_violation=False)
-    steps = run(env, [SW, SW, SW, NE, NE])  # outside, pushed again, then back in
+    steps = run(env, [SW, SW, SW, NE, NW])  # outside (undone), pushed again, then back in
     term = [s[2] for s in steps]
     assert not any(term)
+    before = steps[0][4]
     info = steps[1][4]
-    assert info["violation"] and info["cost"] == 1.0
+    assert info["violation"] and info["cost"] == 1.0 and steps[1][1] == -1.0
     assert not env.task.monitor.violating[info["automaton_state"]]
-    # held at the arena wall
-    assert np.allclose(info["state"], [0.25, 0.25])
-    assert steps[2][4]["violation"]  # pushing on: another violation
-    assert steps[-1][4]["violations"] == 2
-    assert steps[-1][4]["cost"] == 0.0
+    # the violating move is undone: the robot and the monitor stay where they were
+    assert np.allclose(info["state"], before["state"]) and np.allclose(info["state"], [0.85, 0.85])
+    assert info["automaton_state"] == before["automaton_state"]
+    assert steps[2][4]["violation"] and steps[2][4]["cost"] == 1.0  # pushing on: cost again
+    assert steps[-1][4]["violations"] == 2 and steps[-1][4]["cost_sum"] == 2.0
+    assert steps[-1][4]["cost"] == 0.0 and not steps[-1][4]["violation"]
 
 
 def test_potential_based_shaping_uses_the_distance_to_acceptance() -> None:

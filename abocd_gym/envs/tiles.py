@@ -157,15 +157,18 @@ class TilesEnv(gym.Env):
     ## Episode End
 
     Termination: a violation (obstacle touched or arena left), when ``terminate_on_violation``
-    (default). Otherwise the monitor restarts from the current valuation, the robot is held at
-    the arena wall, and later violations are counted again. Truncation: after
+    (default). Otherwise the violating move is undone (the robot stays where it was, the monitor
+    keeps its state), the step costs 1 and counts as a violation, and the episode goes on; with
+    ``cost_limit`` it terminates once the episode's cost exceeds the limit. Truncation: after
     ``episode_length`` steps.
 
     ## Information
 
     Every ``reset`` and ``step`` returns the same keys: ``automaton_state`` (int),
     ``true_props`` (tuple of true propositions), ``violation`` (this step violated the task),
-    ``cost`` (1.0 on a violation, the safety-gymnasium convention), ``accepting`` (this step took
+    ``cost`` (1.0 on every violating step, the Safety-Gymnasium convention; with
+    ``violation_penalty=0`` the cost stays out of the reward, as there), ``cost_sum`` (this
+    episode's cost so far), ``accepting`` (this step took
     an accepting transition), ``accepting_visits`` (so far), ``violations`` (so far),
     ``tile_colour`` (name of the colour under the robot), ``state`` (the true continuous state,
     for analysis only) and ``is_success`` (no violation and at least ``success_visits``
@@ -179,7 +182,7 @@ class TilesEnv(gym.Env):
              tau=None, speed=None, turn_rate=None, eta=None, episode_length=None,
              heading_lattice=None, terminate_on_violation=True, accept_reward=1.0,
              violation_penalty=-1.0, shaping=0.0, shaping_gamma=0.99, success_visits=2,
-             render_mode=None)
+             cost_limit=None, render_mode=None)
     ```
 
     ``layout``: a TOML file path, a built-in layout name or a :class:`Layout`. ``None`` for any
@@ -216,6 +219,7 @@ class TilesEnv(gym.Env):
         shaping: float = 0.0,
         shaping_gamma: float = 0.99,
         success_visits: int = 2,
+        cost_limit: float | None = None,
         substeps: int | None = None,
         heading_lattice: bool | None = None,
         render_mode: str | None = None,
@@ -267,6 +271,9 @@ class TilesEnv(gym.Env):
         self.render_mode = render_mode
         self.terminate_on_violation = bool(terminate_on_violation)
         self.success_visits = int(success_visits)
+        if cost_limit is not None and not cost_limit >= 0:
+            raise ValueError(f"cost_limit must be >= 0, got {cost_limit}")
+        self.cost_limit = None if cost_limit is None else float(cost_limit)
 
         self.input_names, self.inputs = robot_inputs(
             model, self.speed, self.turn_rate, base.get("inputs")
@@ -342,6 +349,7 @@ class TilesEnv(gym.Env):
         self.steps = 0
         self.accepting_visits = 0
         self.violations = 0
+        self.cost_sum = 0.0
         self.trail: list[Array] = []
         self._renderer: Renderer | None = None
         self._ansi_background: list[list[str]] | None = None
@@ -396,6 +404,7 @@ class TilesEnv(gym.Env):
         self.accepting_visits = 0
         self.violations = 0
         t = self.task.start(self.state)
+        self.cost_sum = float(t.violation)
         self.automaton_state = t.state
         self.accepting_visits += int(t.accepting)
         self.violations += int(t.violation)
@@ -409,6 +418,7 @@ class TilesEnv(gym.Env):
     def step(self, action: Any):
         a = self._check_action(action)
         w = self._draw_disturbance()
+        prev_state, prev_q = self.state.copy(), self.automaton_state
         self.state = simulate(self.dynamics, self.state, self.inputs[a], w, self.tau, self.substeps)
         if self.heading_lattice:  # quarter turns are exact: keep the heading on its lattice
             e = self.eta[2]
@@ -417,15 +427,22 @@ class TilesEnv(gym.Env):
         self.steps += 1
         self.automaton_state = t.state
         self.accepting_visits += int(t.accepting)
-        violation = t.violation
+        # every step that reaches a violating monitor state costs 1 (not only the first)
+        violation = bool(self.task.monitor.violating[t.state])
         if violation:
             self.violations += 1
+            self.cost_sum += 1.0
         terminated = bool(violation and self.terminate_on_violation)
         if violation and not self.terminate_on_violation:
-            a_lo = np.asarray(self.layout.arena.lo)
-            a_hi = np.asarray(self.layout.arena.hi)
-            self.state[:2] = np.clip(self.state[:2], a_lo, a_hi)
-            self.automaton_state = self.task.start(self.state).state
+            # the violating move is undone: the robot stays where it was and the monitor keeps
+            # its state (restarted from the current valuation if that state violated too)
+            self.state = prev_state
+            self.automaton_state = (
+                prev_q if not self.task.monitor.violating[prev_q]
+                else self.task.start(self.state).state
+            )
+        if self.cost_limit is not None and self.cost_sum > self.cost_limit:
+            terminated = True
         truncated = bool(self.steps >= self.episode_length and not terminated)
         self.trail.append(self.state[:2].copy())
         obs = self._observe()
@@ -503,6 +520,7 @@ class TilesEnv(gym.Env):
             "true_props": self.task.true_props(self.state),
             "violation": bool(violation),
             "cost": 1.0 if violation else 0.0,
+            "cost_sum": float(self.cost_sum),
             "accepting": bool(accepting),
             "accepting_visits": int(self.accepting_visits),
             "violations": int(self.violations),
