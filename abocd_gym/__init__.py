@@ -34,6 +34,16 @@ ENV_IDS: dict[str, tuple[str, dict[str, object]]] = {
 }
 
 
+def episode_length(kwargs: dict[str, object]) -> int:
+    """The layout's ``episode_length`` (else the robot model's default) for these kwargs."""
+    from abocd_gym.envs.tiles import ROBOT_DEFAULTS
+    from abocd_gym.layout import load
+
+    robot = load(str(kwargs["layout"])).defaults("robot")
+    model = str(robot.get("model", "unicycle"))
+    return int(robot.get("episode_length", ROBOT_DEFAULTS[model]["episode_length"]))
+
+
 def _register() -> None:
     for env_id, (_, kwargs) in ENV_IDS.items():
         if env_id in registry:
@@ -42,6 +52,7 @@ def _register() -> None:
             id=env_id,
             entry_point="abocd_gym.envs.tiles:TilesEnv",
             kwargs=dict(kwargs),
+            max_episode_steps=episode_length(kwargs),  # Gymnasium's TimeLimit truncates
             disable_env_checker=False,
         )
 

@@ -482,3 +482,18 @@ def test_no_termination_counts_cost_every_violating_step_and_keeps_the_robot_ins
     assert term and info["cost_sum"] == 3.0
     with pytest.raises(ValueError, match="cost_limit"):
         gym.make("ABoCD-PointTiles-v0", cost_limit=-1)
+
+
+@pytest.mark.parametrize("env_id", sorted(abocd_gym.ENV_IDS))
+def test_truncation_is_gymnasiums_time_limit(env_id: str) -> None:
+    """The registration carries max_episode_steps (= the layout's episode_length), so the
+    TimeLimit wrapper truncates and TimeAwareObservation accepts the environments."""
+    spec = gym.spec(env_id)
+    env = gym.make(env_id, terminate_on_violation=False, max_episode_steps=4)
+    assert spec.max_episode_steps == env.unwrapped.episode_length
+    env.reset(seed=0)
+    flags = [env.step(0)[3] for _ in range(4)]
+    assert flags == [False, False, False, True]
+    wrapped = gym.wrappers.TimeAwareObservation(gym.make(env_id))
+    obs, _ = wrapped.reset(seed=0)
+    assert wrapped.observation_space.contains(obs)

@@ -160,7 +160,10 @@ class TilesEnv(gym.Env):
     (default). Otherwise the violating move is undone (the robot stays where it was, the monitor
     keeps its state), the step costs 1 and counts as a violation, and the episode goes on; with
     ``cost_limit`` it terminates once the episode's cost exceeds the limit. Truncation: after
-    ``episode_length`` steps.
+    the layout's ``episode_length`` steps, by Gymnasium's ``TimeLimit`` (the registration's
+    ``max_episode_steps``; ``gym.make(..., max_episode_steps=N)`` changes it, and
+    ``TimeAwareObservation`` works). An explicit ``episode_length=N`` also truncates inside
+    the environment (``TilesEnv`` built directly never truncates by itself).
 
     ## Information
 
@@ -246,6 +249,9 @@ class TilesEnv(gym.Env):
         self.turn_rate = float(pick("turn_rate", turn_rate)) if model == "unicycle" else 0.0
         self.substeps = int(pick("substeps", substeps))
         self.episode_length = int(pick("episode_length", episode_length))
+        # the registered ids truncate with Gymnasium's TimeLimit (max_episode_steps = the
+        # layout's episode_length); an explicit episode_length= truncates inside the env too
+        self._truncate_inside = episode_length is not None
         self.disturbance = _per_dim(pick("disturbance", disturbance), n, "disturbance")
         self.eta = _per_dim(pick("eta", eta), n, "eta")
         if not self.tau > 0:
@@ -443,7 +449,9 @@ class TilesEnv(gym.Env):
             )
         if self.cost_limit is not None and self.cost_sum > self.cost_limit:
             terminated = True
-        truncated = bool(self.steps >= self.episode_length and not terminated)
+        truncated = bool(
+            self._truncate_inside and self.steps >= self.episode_length and not terminated
+        )
         self.trail.append(self.state[:2].copy())
         obs = self._observe()
         info = self._info(violation, t.accepting)
