@@ -102,11 +102,38 @@ class RefinedController:
         *,
         observation_shape: tuple[int, ...] = (),
         name: str = "abocd",
+        autoreset: str = "same_step",
     ) -> None:
         self.abstract = OutputFeedbackController(mealy)
         self.quantize = quantize
         self.observation_shape = tuple(observation_shape)
         self.name = name
+        self.autoreset = autoreset
+
+    @property
+    def autoreset(self) -> str:
+        """How ``episode_start`` is read in :meth:`predict`: ``"same_step"`` (SB3 vector envs,
+        Gymnasium's SAME_STEP: the flagged observation is the new episode's first) or
+        ``"next_step"`` (Gymnasium's default NEXT_STEP: the flagged observation is the old
+        episode's last, which is not read; the next call starts from the initial memory)."""
+        return self._autoreset
+
+    @autoreset.setter
+    def autoreset(self, mode: str) -> None:
+        mode = str(getattr(mode, "name", mode)).lower()  # accepts gymnasium's AutoresetMode
+        if mode not in ("same_step", "next_step"):
+            raise ControllerError(
+                f"autoreset must be 'same_step' or 'next_step' (Gymnasium's DISABLED needs no "
+                f"mode: pass episode_start after your own reset), got {mode!r}"
+            )
+        self._autoreset = mode
+
+    def match_autoreset(self, vector_env: Any) -> None:
+        """Take the autoreset mode of a Gymnasium vector environment
+        (``metadata["autoreset_mode"]``); an environment without one keeps the current mode."""
+        mode = getattr(vector_env, "metadata", {}).get("autoreset_mode")
+        if mode is not None and str(getattr(mode, "name", mode)).lower() != "disabled":
+            self.autoreset = mode
 
     @property
     def mealy(self) -> MealyMachine:
@@ -137,6 +164,9 @@ class RefinedController:
         ``episode_start[i]`` resets the memory of environment ``i`` before it reads its
         observation. A single observation gives a 0-d action array; a batch gives ``(n,)``.
         The controller is deterministic; ``deterministic`` is accepted for compatibility.
+        Under ``autoreset="next_step"`` (:meth:`match_autoreset`) a flagged observation, the
+        final one of an ended episode, is not read: its action is 0 (the vector environment
+        ignores it while it resets) and the memory goes back to the initial state.
         """
         obs = np.asarray(observation)
         batched = obs.ndim == len(self.observation_shape) + 1
@@ -161,8 +191,14 @@ class RefinedController:
                     f"episode_start has {starts.size} entries for {n} observations"
                 )
             mem = np.where(np.broadcast_to(starts, (n,)), z0, mem)
+        skip = np.zeros(n, dtype=bool)
+        if self._autoreset == "next_step" and state is not None and episode_start is not None:
+            skip = np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (n,))
         actions = np.empty(n, dtype=np.int64)
         for i in range(n):
+            if skip[i]:
+                actions[i], mem[i] = 0, z0
+                continue
             u, mem[i] = self.abstract.lookup(int(mem[i]), self.quantize(batch[i]))
             actions[i] = u
         if not batched:
