@@ -52,6 +52,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # noqa: BLE001 - only the user errors below, the rest re-raised
+        message = user_error(exc)
+        if message is None:
+            raise
+        print(f"abocd {args.command}: error: {message}", file=sys.stderr)
+        return 2
+
+
+def user_error(exc: BaseException) -> str | None:
+    """A one-line message for the errors a user causes (an unknown environment id, a bad
+    layout file), ``None`` for anything else (a bug: the traceback is kept)."""
+    module = type(exc).__module__
+    if module.startswith("gymnasium.error"):
+        import abocd_gym
+
+        known = ", ".join(abocd_gym.ENV_IDS)
+        return f"{str(exc).strip()} (the abocd environments: {known})"
+    if type(exc).__name__ == "LayoutError" and module.startswith("abocd_gym"):
+        return str(exc)
+    return None
 
 
 if __name__ == "__main__":

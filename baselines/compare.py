@@ -226,7 +226,7 @@ def run_compare(
         if not console.is_terminal:
             console = Console(width=120)
     workers = default_workers() if workers is None else max(1, workers)
-    out = Path(out_dir)
+    out = Path(out_dir).resolve()  # the synthesis subprocess runs in the repository root
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     _check_env(env_id, env_kwargs)

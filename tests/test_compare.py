@@ -111,3 +111,17 @@ def test_budgets_and_overrides() -> None:
 
 def test_compare_cli_rejects_unknown_env(tmp_path: Path) -> None:
     assert main(["compare", "ABoCD-Nope-v0", "--budget", "smoke", "--out", str(tmp_path)]) == 2
+
+
+def test_compare_relative_out_outside_the_repository(tmp_path: Path, monkeypatch) -> None:
+    """A relative --out run from another directory keeps the certified row; a missing
+    certified controller makes the command exit 1."""
+    monkeypatch.chdir(tmp_path)
+    argv = ["compare", SMALL, "--budget", "smoke", "--timesteps", "64", "--seeds", "0",
+            "--episodes", "2", "--policies", "mlp", "--no-plots", "--no-progress",
+            "--synthesis-timeout", "60", "--out", "rel/out"]
+    assert main(argv) == 0
+    doc = json.loads((tmp_path / "rel" / "out" / "compare.json").read_text())
+    assert doc["policies"]["certified"]["available"], doc["policies"]["certified"]
+    bad = [*argv[:-2], "--out", "rel/bad", "--controller", "missing.json"]
+    assert main(bad) == 1

@@ -475,7 +475,7 @@ def test_no_termination_counts_cost_every_violating_step_and_keeps_the_robot_ins
     assert sum(costs) >= 20 and info["cost_sum"] == sum(costs) == info["violations"]
     env = gym.make("ABoCD-PointTiles-v0", terminate_on_violation=False, cost_limit=2)
     env.reset(seed=0)
-    for k in range(30):
+    for _ in range(30):
         _, _, term, _, info = env.step(0)
         if term:
             break

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from baselines.budgets import BUDGETS
 from baselines.harness import DEFAULT_K_CYCLES
@@ -65,7 +66,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="accepting visits an episode needs to be satisfied (default %(default)s)")
     p.add_argument("--env-kwargs", metavar="JSON", help="keyword arguments for gym.make")
     p.add_argument("--no-cache", action="store_true", help="recompute everything")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument("--no-progress", "--quiet", dest="no_progress", action="store_true",
+                   help="no progress bars")
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--workers", type=int, metavar="N",
                    help="processes for training and evaluation (default: one per core, <= 4)")
@@ -90,7 +92,7 @@ def handler(args: argparse.Namespace) -> int:
             policies=policies,
             synthesis_timeout_s=args.synthesis_timeout,
         )
-        run_compare(
+        result = run_compare(
             args.env_id,
             args.out,
             budget,
@@ -107,4 +109,9 @@ def handler(args: argparse.Namespace) -> int:
     except ValueError as err:
         print(f"abocd compare: {err}")
         return 2
+    cert = result.get("policies", {}).get("certified")
+    if cert is not None and cert.get("reason"):
+        print(f"abocd compare: the certified controller is missing: {cert['reason']}",
+              file=sys.stderr)
+        return 1
     return 0

@@ -71,7 +71,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", required=True, metavar="FILE", help="controller file to write")
     p.add_argument("--report", metavar="REPORT.json", help="write the synthesis report here")
-    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--quiet", "--no-progress", dest="quiet", action="store_true",
+                   help="no progress display")
     p.set_defaults(func=main)
 
 

@@ -43,7 +43,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--k-cycles", type=int, default=DEFAULT_K_CYCLES, metavar="K",
                    help="cycles a training episode needs to count as satisfied (logging only)")
     p.add_argument("--env-kwargs", metavar="JSON", help="keyword arguments for gym.make")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", "--quiet", dest="no_progress", action="store_true",
+                   help="no progress bar")
     p.add_argument("--no-cache", action="store_true", help="train even if --out has this run")
     p.set_defaults(func=handler)
 

@@ -53,7 +53,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="do not reject a file whose checksum does not match (check the edited model)",
     )
     p.add_argument("--json", action="store_true", help="print the verdict as JSON on stdout")
-    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--quiet", "--no-progress", dest="quiet", action="store_true",
+                   help="no progress display")
     p.set_defaults(func=main)
 
 

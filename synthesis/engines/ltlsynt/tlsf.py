@@ -10,9 +10,10 @@ combine as SYNTCOMP's converter ``syfco`` does::
 and, under strict semantics, ``ASSERT W !REQUIRE`` joins PRESET instead of ``G ASSERT``. Moore
 semantics (the system moves first) is turned into Mealy by putting ``X`` in front of every
 input (the standard reduction, as syfco does). Expressions are re-parsed with TLSF's operator
-precedence (binary temporal operators bind weakest) and written fully parenthesised for Spot. Parameterised TLSF (``GLOBAL``, ``PARAMETERS``, buses
-``r[n]``, definitions, big operators) is refused with a message naming ``syfco``, the converter
-that expands it (``syfco -f basic -o out.tlsf in.tlsf``).
+precedence (binary temporal operators bind weakest) and written fully parenthesised for Spot.
+Parameterised TLSF (``GLOBAL``, ``PARAMETERS``, buses ``r[n]``, definitions, big operators)
+is refused with a message naming ``syfco``, the converter that expands it
+(``syfco -f basic -o out.tlsf in.tlsf``).
 """
 
 from __future__ import annotations
@@ -208,8 +209,8 @@ def parse_tlsf(text: str, src: str = "<tlsf>") -> TLSFSpec:
     semantics, strict = _SEMANTICS[sem_text]
     inputs = _signals(_block(main, "INPUTS", src), "input", src)
     outputs = _signals(_block(main, "OUTPUTS", src), "output", src)
-    if set(inputs) & set(outputs):
-        raise TLSFError(f"{src}: signals both input and output: {sorted(set(inputs) & set(outputs))}")
+    if both := sorted(set(inputs) & set(outputs)):
+        raise TLSFError(f"{src}: signals both input and output: {both}")
     sec = {
         s: sum((_items(_block(main, k, src) or "") for k in (s, *ALIASES.get(s, ()))), ())
         for s in SECTIONS
