@@ -34,25 +34,16 @@ ENV_IDS: dict[str, tuple[str, dict[str, object]]] = {
 }
 
 
-def episode_length(kwargs: dict[str, object]) -> int:
-    """The layout's ``episode_length`` (else the robot model's default) for these kwargs."""
-    from abocd_gym.envs.tiles import ROBOT_DEFAULTS
-    from abocd_gym.layout import load
-
-    robot = load(str(kwargs["layout"])).defaults("robot")
-    model = str(robot.get("model", "unicycle"))
-    return int(robot.get("episode_length", ROBOT_DEFAULTS[model]["episode_length"]))
-
-
 def _register() -> None:
     for env_id, (_, kwargs) in ENV_IDS.items():
         if env_id in registry:
             continue
         register(
             id=env_id,
-            entry_point="abocd_gym.envs.tiles:TilesEnv",
+            # TilesEnv inside Gymnasium's TimeLimit at its episode_length (the layout's, or the
+            # episode_length= keyword): the horizon follows a custom layout or keyword
+            entry_point="abocd_gym.envs.tiles:make_tiles_env",
             kwargs=dict(kwargs),
-            max_episode_steps=episode_length(kwargs),  # Gymnasium's TimeLimit truncates
             disable_env_checker=False,
         )
 

@@ -486,11 +486,12 @@ def test_no_termination_counts_cost_every_violating_step_and_keeps_the_robot_ins
 
 @pytest.mark.parametrize("env_id", sorted(abocd_gym.ENV_IDS))
 def test_truncation_is_gymnasiums_time_limit(env_id: str) -> None:
-    """The registration carries max_episode_steps (= the layout's episode_length), so the
-    TimeLimit wrapper truncates and TimeAwareObservation accepts the environments."""
-    spec = gym.spec(env_id)
+    """Gymnasium's TimeLimit truncates at the episode length (the layout's, a keyword, or a
+    tighter max_episode_steps), env.spec shows it, and TimeAwareObservation accepts the envs."""
+    env = gym.make(env_id)
+    assert env.spec.max_episode_steps == env.unwrapped.episode_length
+    assert gym.make(env_id, episode_length=150).spec.max_episode_steps == 150
     env = gym.make(env_id, terminate_on_violation=False, max_episode_steps=4)
-    assert spec.max_episode_steps == env.unwrapped.episode_length
     env.reset(seed=0)
     flags = [env.step(0)[3] for _ in range(4)]
     assert flags == [False, False, False, True]

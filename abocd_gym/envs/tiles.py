@@ -160,10 +160,11 @@ class TilesEnv(gym.Env):
     (default). Otherwise the violating move is undone (the robot stays where it was, the monitor
     keeps its state), the step costs 1 and counts as a violation, and the episode goes on; with
     ``cost_limit`` it terminates once the episode's cost exceeds the limit. Truncation: after
-    the layout's ``episode_length`` steps, by Gymnasium's ``TimeLimit`` (the registration's
-    ``max_episode_steps``; ``gym.make(..., max_episode_steps=N)`` changes it, and
-    ``TimeAwareObservation`` works). An explicit ``episode_length=N`` also truncates inside
-    the environment (``TilesEnv`` built directly never truncates by itself).
+    ``episode_length`` steps (the layout's unless given), by Gymnasium's ``TimeLimit`` that the
+    registered ids put around the environment (``env.spec.max_episode_steps``;
+    ``TimeAwareObservation`` works; ``gym.make(..., max_episode_steps=N)`` adds a tighter
+    limit). An explicit ``episode_length=N`` also truncates inside the environment;
+    ``TilesEnv`` built directly without it never truncates by itself.
 
     ## Information
 
@@ -249,8 +250,8 @@ class TilesEnv(gym.Env):
         self.turn_rate = float(pick("turn_rate", turn_rate)) if model == "unicycle" else 0.0
         self.substeps = int(pick("substeps", substeps))
         self.episode_length = int(pick("episode_length", episode_length))
-        # the registered ids truncate with Gymnasium's TimeLimit (max_episode_steps = the
-        # layout's episode_length); an explicit episode_length= truncates inside the env too
+        # the registered ids truncate with Gymnasium's TimeLimit (make_tiles_env) at this
+        # length; an explicit episode_length= truncates inside the (unwrapped) env too
         self._truncate_inside = episode_length is not None
         self.disturbance = _per_dim(pick("disturbance", disturbance), n, "disturbance")
         self.eta = _per_dim(pick("eta", eta), n, "eta")
@@ -538,6 +539,16 @@ class TilesEnv(gym.Env):
                 self.violations == 0 and self.accepting_visits >= self.success_visits
             ),
         }
+
+
+def make_tiles_env(**kwargs: Any) -> gym.Env:
+    """The registered ids' entry point: :class:`TilesEnv` wrapped in Gymnasium's ``TimeLimit``
+    at its ``episode_length`` (so ``env.spec.max_episode_steps`` and ``TimeAwareObservation``
+    see the horizon; ``gym.make(..., max_episode_steps=N)`` adds a tighter one)."""
+    from gymnasium.wrappers import TimeLimit
+
+    env = TilesEnv(**kwargs)
+    return TimeLimit(env, max_episode_steps=env.episode_length)
 
 
 def _per_dim(value: float | Sequence[float], n: int, what: str) -> Array:
