@@ -95,6 +95,8 @@ def test_cli_flags_exit_codes_and_outputs(tmp_path, capsys):
     aag = tmp_path / "c.aag"
     assert cli_main(["ltlsynt", "-f", f, "--ins", "r", "--aiger", "-o", str(aag)]) == 0
     assert aag.read_text().startswith("aag ") and "i0 r" in aag.read_text()
+    circuit = spot.aig.parse_aag(aag.read_text(), "c.aag", spot.make_bdd_dict())
+    assert _model_check_hoa(circuit.as_automaton(False).to_str("hoa"), f)  # Spot reads it
     tl = tmp_path / "s.tlsf"
     tl.write_text(BASIC)
     assert cli_main(["ltlsynt", "--tlsf", str(tl), "--realizability"]) == 0
