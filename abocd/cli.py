@@ -64,6 +64,9 @@ def user_error(exc: BaseException) -> str | None:
     """A one-line message for the errors a user causes (an unknown environment id, a bad
     layout file), ``None`` for anything else (a bug: the traceback is kept)."""
     module = type(exc).__module__
+    if isinstance(exc, ModuleNotFoundError) and (exc.name or "").split(".")[0] == "spot":
+        return ("this needs Spot, which is not installed: pip install 'abocd[spot]' (spottl; "
+                "wheels for Linux x86_64, elsewhere a source build)")
     if module.startswith("gymnasium.error"):
         import abocd_gym
 

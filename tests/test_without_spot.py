@@ -18,7 +18,7 @@ import sys
 class _Block:
     def find_spec(self, name, path=None, target=None):
         if name == "spot" or name.startswith("spot.") or name in ("buddy", "_spot"):
-            raise ImportError(f"blocked: {name}")
+            raise ModuleNotFoundError(f"No module named {name!r} (blocked)", name=name)
         return None
 sys.meta_path.insert(0, _Block())
 """
@@ -77,3 +77,13 @@ def test_shipped_automata_equal_spots_translation(path):
     import spot
 
     assert spot.are_equivalent(spot.automaton(path.read_text()), spot.formula(spec))
+
+
+def test_cli_without_spot_names_the_missing_package():
+    r = _run("""
+        from abocd.cli import main
+        print("envs", main(["envs", "ABoCD-PointTiles-v0"]))
+        print("ltlsynt", main(["ltlsynt", "-f", "G F g", "--outs", "g"]))
+    """)
+    assert "envs 0" in r.stdout and "ltlsynt 2" in r.stdout
+    assert "needs Spot" in r.stderr and "abocd[spot]" in r.stderr
