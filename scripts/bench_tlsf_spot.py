@@ -24,6 +24,7 @@ from pathlib import Path
 import spot
 
 from synthesis.controller.export import to_aiger, to_hoa
+from synthesis.controller.minimize import reachable_part
 from synthesis.engines.ltlsynt.solve import ltlsynt
 from synthesis.engines.ltlsynt.tlsf import parse_tlsf
 
@@ -61,7 +62,10 @@ def ours_solve(formula: str, ins: list[str], outs: list[str], engine: str, timeo
         hoa = spot.automaton(to_hoa(res.mealy, ins, outs))
         aag = to_aiger(res.mealy, ins, outs)
         circuit = spot.aig.parse_aag(aag, "ours.aag", spot.make_bdd_dict())
-        row["controller_ok"] = satisfies(hoa, formula) and satisfies(
+        # complete on its reachable part (every input valuation answered), so the model
+        # check below covers every input word
+        complete = not bool((reachable_part(res.mealy).action < 0).any())
+        row["controller_ok"] = complete and satisfies(hoa, formula) and satisfies(
             circuit.as_automaton(False), formula)
         row["mealy_states"] = res.mealy.n_states
         row["aig_gates"], row["aig_latches"] = circuit.num_gates(), circuit.num_latches()

@@ -21,7 +21,8 @@ def write_dba_hoa(aut: ExplicitAutomaton, name: str) -> str:
     if not (aut.deterministic and aut.complete and len(aut.initial) == 1):
         raise AutomatonError("write_dba_hoa needs a deterministic complete automaton")
     props = aut.propositions
-    lines = ["HOA: v1", f'name: "{name}"', f"States: {aut.n_states}", f"Start: {aut.initial[0]}",
+    quoted = name.replace("\\", "\\\\").replace('"', '\\"')
+    lines = ["HOA: v1", f'name: "{quoted}"', f"States: {aut.n_states}", f"Start: {aut.initial[0]}",
              f"AP: {len(props)} " + " ".join(f'"{p}"' for p in props),
              "acc-name: Buchi", "Acceptance: 1 Inf(0)",
              "properties: trans-labels explicit-labels trans-acc deterministic complete",
@@ -40,7 +41,7 @@ def write_dba_hoa(aut: ExplicitAutomaton, name: str) -> str:
 def hoa_name(text: str) -> str | None:
     """The ``name:`` of a HOA text (the formula, for the files written here)."""
     m = re.search(r'^name:\s*"((?:[^"\\]|\\.)*)"', text, flags=re.M)
-    return m.group(1) if m else None
+    return re.sub(r"\\(.)", r"\1", m.group(1)) if m else None
 
 
 def _label_matches(label: str, n_props: int) -> list[int]:

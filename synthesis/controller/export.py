@@ -42,7 +42,8 @@ def to_hoa(m: MealyMachine, in_names: Sequence[str], out_names: Sequence[str],
     _check(m, in_names, out_names)
     ap = [*in_names, *out_names]
     ni = len(in_names)
-    lines = ["HOA: v1", f'name: "{name}"', f"States: {m.n_states}", f"Start: {m.initial}",
+    quoted = name.replace("\\", "\\\\").replace('"', '\\"')
+    lines = ["HOA: v1", f'name: "{quoted}"', f"States: {m.n_states}", f"Start: {m.initial}",
              f"AP: {len(ap)} " + " ".join(f'"{p}"' for p in ap),
              "acc-name: all", "Acceptance: 0 t",
              "controllable-AP: " + " ".join(str(ni + j) for j in range(len(out_names))),
