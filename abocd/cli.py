@@ -14,6 +14,7 @@ COMMANDS = (
     "synthesize",
     "verify",
     "ltlsynt",
+    "export",
     "train_ppo",
     "evaluate",
     "compare",
@@ -25,6 +26,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="abocd",
         description="Certified output-feedback control versus learned control.",
     )
+    from abocd import __version__
+
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         try:
@@ -48,6 +52,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # noqa: BLE001 - only the user errors below, the rest re-raised
+        message = user_error(exc)
+        if message is None:
+            raise
+        print(f"abocd {args.command}: error: {message}", file=sys.stderr)
+        return 2
+
+
+def user_error(exc: BaseException) -> str | None:
+    """A one-line message for the errors a user causes (an unknown environment id, a bad
+    layout file), ``None`` for anything else (a bug: the traceback is kept)."""
+    module = type(exc).__module__
+    if isinstance(exc, ModuleNotFoundError) and (exc.name or "").split(".")[0] == "spot":
+        return ("this needs Spot, which is not installed: pip install 'abocd[spot]' (spottl; "
+                "wheels for Linux x86_64, elsewhere a source build)")
+    if module.startswith("gymnasium.error"):
+        import abocd_gym
+
+        known = ", ".join(abocd_gym.ENV_IDS)
+        return f"{str(exc).strip()} (the abocd environments: {known})"
+    if type(exc).__name__ == "LayoutError" and module.startswith("abocd_gym"):
+        return str(exc)
+    return None
 
 
 if __name__ == "__main__":

@@ -40,7 +40,9 @@ def _register() -> None:
             continue
         register(
             id=env_id,
-            entry_point="abocd_gym.envs.tiles:TilesEnv",
+            # TilesEnv inside Gymnasium's TimeLimit at its episode_length (the layout's, or the
+            # episode_length= keyword): the horizon follows a custom layout or keyword
+            entry_point="abocd_gym.envs.tiles:make_tiles_env",
             kwargs=dict(kwargs),
             disable_env_checker=False,
         )

@@ -59,7 +59,7 @@ def test_ltlsynt_knowledge_engine_keeps_its_timeout(capsys) -> None:
     t0 = time.perf_counter()
     argv = ["ltlsynt", "--formula", HARD, "--ins", ",".join(HARD_INS),
             "--outs", ",".join(HARD_OUTS), "--engine", "knowledge", "--timeout", "1"]  # fmt: skip
-    assert main(argv) == 1
+    assert main(argv) == 2  # UNKNOWN: not a verdict (Spot: 0, 1 verdicts, 2 otherwise)
     assert time.perf_counter() - t0 < 6
     assert "UNKNOWN" in capsys.readouterr().out.upper()
 

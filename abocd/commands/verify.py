@@ -55,7 +55,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--json", action="store_true", help="print the verdict as JSON on stdout")
     add_limit_arguments(p)
-    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--quiet", "--no-progress", dest="quiet", action="store_true",
+                   help="no progress display")
     p.set_defaults(func=main)
 
 

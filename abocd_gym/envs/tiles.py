@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 from abocd_gym.dynamics import Dynamics, make_dynamics, simulate, wrap_angle
 from abocd_gym.layout import Layout, load
-from abocd_gym.rendering import Renderer, ansi_map
+from abocd_gym.rendering import Renderer, ansi_background, ansi_map
 from abocd_gym.sensors import TileLookup, measure_position
 from abocd_gym.task import DEFAULT_SPEC, TaskMonitor
 from synthesis.problem import Box, ControlProblem, NoisyPositionSensor, TileSensor
@@ -156,15 +156,22 @@ class TilesEnv(gym.Env):
     ## Episode End
 
     Termination: a violation (obstacle touched or arena left), when ``terminate_on_violation``
-    (default). Otherwise the monitor restarts from the current valuation, the robot is held at
-    the arena wall, and later violations are counted again. Truncation: after
-    ``episode_length`` steps.
+    (default). Otherwise the violating move is undone (the robot stays where it was, the monitor
+    keeps its state), the step costs 1 and counts as a violation, and the episode goes on; with
+    ``cost_limit`` it terminates once the episode's cost exceeds the limit. Truncation: after
+    ``episode_length`` steps (the layout's unless given), by Gymnasium's ``TimeLimit`` that the
+    registered ids put around the environment (``env.spec.max_episode_steps``;
+    ``TimeAwareObservation`` works; ``gym.make(..., max_episode_steps=N)`` adds a tighter
+    limit). An explicit ``episode_length=N`` also truncates inside the environment;
+    ``TilesEnv`` built directly without it never truncates by itself.
 
     ## Information
 
     Every ``reset`` and ``step`` returns the same keys: ``automaton_state`` (int),
     ``true_props`` (tuple of true propositions), ``violation`` (this step violated the task),
-    ``cost`` (1.0 on a violation, the safety-gymnasium convention), ``accepting`` (this step took
+    ``cost`` (1.0 on every violating step, the Safety-Gymnasium convention; with
+    ``violation_penalty=0`` the cost stays out of the reward, as there), ``cost_sum`` (this
+    episode's cost so far), ``accepting`` (this step took
     an accepting transition), ``accepting_visits`` (so far), ``violations`` (so far),
     ``tile_colour`` (name of the colour under the robot), ``state`` (the true continuous state,
     for analysis only) and ``is_success`` (no violation and at least ``success_visits``
@@ -178,7 +185,7 @@ class TilesEnv(gym.Env):
              tau=None, speed=None, turn_rate=None, eta=None, episode_length=None,
              heading_lattice=None, terminate_on_violation=True, accept_reward=1.0,
              violation_penalty=-1.0, shaping=0.0, shaping_gamma=0.99, success_visits=2,
-             render_mode=None)
+             cost_limit=None, render_mode=None)
     ```
 
     ``layout``: a TOML file path, a built-in layout name or a :class:`Layout`. ``None`` for any
@@ -215,6 +222,7 @@ class TilesEnv(gym.Env):
         shaping: float = 0.0,
         shaping_gamma: float = 0.99,
         success_visits: int = 2,
+        cost_limit: float | None = None,
         heading_lattice: bool | None = None,
         render_mode: str | None = None,
     ) -> None:
@@ -241,6 +249,9 @@ class TilesEnv(gym.Env):
             _finite(pick("turn_rate", turn_rate), "turn_rate") if model == "unicycle" else 0.0
         )
         self.episode_length = int(pick("episode_length", episode_length))
+        # the registered ids truncate with Gymnasium's TimeLimit (make_tiles_env) at this
+        # length; an explicit episode_length= truncates inside the (unwrapped) env too
+        self._truncate_inside = episode_length is not None
         self.disturbance = _per_dim(pick("disturbance", disturbance), n, "disturbance")
         self.eta = _per_dim(pick("eta", eta), n, "eta")
         if not self.tau > 0:
@@ -266,6 +277,9 @@ class TilesEnv(gym.Env):
         self.render_mode = render_mode
         self.terminate_on_violation = bool(terminate_on_violation)
         self.success_visits = int(success_visits)
+        if cost_limit is not None and not cost_limit >= 0:
+            raise ValueError(f"cost_limit must be >= 0, got {cost_limit}")
+        self.cost_limit = None if cost_limit is None else float(cost_limit)
 
         self.input_names, self.inputs = robot_inputs(
             model, self.speed, self.turn_rate, base.get("inputs")
@@ -345,8 +359,10 @@ class TilesEnv(gym.Env):
         self.steps = 0
         self.accepting_visits = 0
         self.violations = 0
+        self.cost_sum = 0.0
         self.trail: list[Array] = []
         self._renderer: Renderer | None = None
+        self._ansi_background: list[list[str]] | None = None
 
     # --- the control problem -------------------------------------------------------------------
 
@@ -398,6 +414,7 @@ class TilesEnv(gym.Env):
         self.accepting_visits = 0
         self.violations = 0
         t = self.task.start(self.state)
+        self.cost_sum = float(t.violation)
         self.automaton_state = t.state
         self.accepting_visits += int(t.accepting)
         self.violations += int(t.violation)
@@ -411,6 +428,7 @@ class TilesEnv(gym.Env):
     def step(self, action: Any):
         a = self._check_action(action)
         w = self._draw_disturbance()
+        prev_state, prev_q = self.state.copy(), self.automaton_state
         self.state = simulate(self.dynamics, self.state, self.inputs[a], w, self.tau)
         if self.heading_lattice:  # quarter turns are exact: keep the heading on its lattice
             e = self.eta[2]
@@ -419,16 +437,25 @@ class TilesEnv(gym.Env):
         self.steps += 1
         self.automaton_state = t.state
         self.accepting_visits += int(t.accepting)
-        violation = t.violation
+        # every step that reaches a violating monitor state costs 1 (not only the first)
+        violation = bool(self.task.monitor.violating[t.state])
         if violation:
             self.violations += 1
+            self.cost_sum += 1.0
         terminated = bool(violation and self.terminate_on_violation)
         if violation and not self.terminate_on_violation:
-            a_lo = np.asarray(self.layout.arena.lo)
-            a_hi = np.asarray(self.layout.arena.hi)
-            self.state[:2] = np.clip(self.state[:2], a_lo, a_hi)
-            self.automaton_state = self.task.start(self.state).state
-        truncated = bool(self.steps >= self.episode_length and not terminated)
+            # the violating move is undone: the robot stays where it was and the monitor keeps
+            # its state (restarted from the current valuation if that state violated too)
+            self.state = prev_state
+            self.automaton_state = (
+                prev_q if not self.task.monitor.violating[prev_q]
+                else self.task.start(self.state).state
+            )
+        if self.cost_limit is not None and self.cost_sum > self.cost_limit:
+            terminated = True
+        truncated = bool(
+            self._truncate_inside and self.steps >= self.episode_length and not terminated
+        )
         self.trail.append(self.state[:2].copy())
         obs = self._observe()
         info = self._info(violation, t.accepting)
@@ -444,7 +471,11 @@ class TilesEnv(gym.Env):
             )
             return None
         if self.render_mode == "ansi":
-            return ansi_map(self.layout, self.state, resolution=min(float(self.eta[0]), 0.25))
+            res = min(float(self.eta[0]), 0.25)
+            if self._ansi_background is None:  # static: tiles and regions, computed once
+                self._ansi_background = ansi_background(self.layout, res)
+            return ansi_map(self.layout, self.state, resolution=res,
+                            background=self._ansi_background)
         if self._renderer is None:
             self._renderer = Renderer(self.layout)
         if self.render_mode == "rgb_array":
@@ -501,6 +532,7 @@ class TilesEnv(gym.Env):
             "true_props": self.task.true_props(self.state),
             "violation": bool(violation),
             "cost": 1.0 if violation else 0.0,
+            "cost_sum": float(self.cost_sum),
             "accepting": bool(accepting),
             "accepting_visits": int(self.accepting_visits),
             "violations": int(self.violations),
@@ -521,6 +553,16 @@ def _finite(value: Any, what: str) -> float:
     if not math.isfinite(v):
         raise ValueError(f"{what} must be a finite number, got {v}")
     return v
+
+
+def make_tiles_env(**kwargs: Any) -> gym.Env:
+    """The registered ids' entry point: :class:`TilesEnv` wrapped in Gymnasium's ``TimeLimit``
+    at its ``episode_length`` (so ``env.spec.max_episode_steps`` and ``TimeAwareObservation``
+    see the horizon; ``gym.make(..., max_episode_steps=N)`` adds a tighter one)."""
+    from gymnasium.wrappers import TimeLimit
+
+    env = TilesEnv(**kwargs)
+    return TimeLimit(env, max_episode_steps=env.episode_length)
 
 
 def _per_dim(value: float | Sequence[float], n: int, what: str) -> Array:
