@@ -5,10 +5,16 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Any
 
-from baselines.ppo import (
-    FAIR_POLICIES,
-    POLICIES,
-)
+from baselines.ppo import split_variant
+
+DEMO_POLICIES = ("fullstate", "mlp", "framestack", "lstm", "shielded")
+"""The demo's learned rows: the sanity row, the colour-only variants and the shielded one."""
+FULL_POLICIES = ("fullstate", "mlp", "framestack", "lstm", "mlp+shaping", "framestack+shaping",
+                 "lstm+shaping", "shielded", "privileged")
+"""The study's learned rows: every variant, the colour-only ones with and without shaping."""
+
+
+DEMO_TIMESTEPS = 100_000
 
 
 @dataclass(frozen=True)
@@ -20,19 +26,20 @@ class Budget:
     seeds: tuple[int, ...]
     episodes: int
     synthesis_timeout_s: float
-    policies: tuple[str, ...] = FAIR_POLICIES
+    policies: tuple[str, ...] = DEMO_POLICIES
     description: str = ""
 
 
 BUDGETS: dict[str, Budget] = {
-    "smoke": Budget("smoke", 512, (0,), 3, 60.0, description="for tests: seconds"),
+    "smoke": Budget("smoke", 512, (0,), 3, 60.0, policies=("mlp",),
+                    description="for tests: seconds"),
     "demo": Budget(
         "demo",
-        timesteps=50_000,
-        seeds=(0, 1),
+        timesteps=DEMO_TIMESTEPS,
+        seeds=(0,),
         episodes=50,
         synthesis_timeout_s=180.0,
-        description="about 10 minutes on 2 CPU cores",
+        description="under 10 minutes on 2 CPU cores",
     ),
     "full": Budget(
         "full",
@@ -40,7 +47,7 @@ BUDGETS: dict[str, Budget] = {
         seeds=(0, 1, 2, 3, 4),
         episodes=200,
         synthesis_timeout_s=3600.0,
-        policies=POLICIES,
+        policies=FULL_POLICIES,
         description="about 2-3 hours per environment on 2 CPU cores (scripts/bench_compare.py)",
     ),
 }
@@ -56,8 +63,7 @@ def get_budget(name: str, **overrides: Any) -> Budget:
     if "policies" in fields:
         fields["policies"] = tuple(fields["policies"])
         for p in fields["policies"]:
-            if p not in POLICIES:
-                raise ValueError(f"unknown PPO policy {p!r}; known: {', '.join(POLICIES)}")
+            split_variant(p)  # ValueError naming an unknown variant
     b = replace(BUDGETS[name], **fields)
     if b.timesteps < 1 or b.episodes < 1 or not b.seeds or b.synthesis_timeout_s <= 0:
         raise ValueError(

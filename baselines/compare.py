@@ -48,12 +48,16 @@ from baselines.harness import (
     RandomPolicy,
     aggregate,
 )
+from baselines.parallel import run_jobs
 from baselines.ppo import (
     PRIVILEGED,
     cached_run,
+    default_hyper,
     load_learned,
+    split_variant,
     train_ppo,
     training_config,
+    training_env_kwargs,
 )
 from baselines.table import fmt_value, render_table, unavailable_notes
 
@@ -73,6 +77,8 @@ OBSERVATION = {
     "framestack": "last colours (frame stack)",
     "lstm": "colour (LSTM memory)",
     "privileged": "colour + automaton state (PRIVILEGED)",
+    "fullstate": "true state + automaton state (PRIVILEGED, sanity row)",
+    "shielded": "last colours (frame stack), inside the certified safety shield",
     "random": "none",
 }
 
@@ -133,61 +139,9 @@ def _eval_job(job: dict[str, Any]) -> dict[str, Any]:
         env_kwargs=env_kwargs,
         record_positions=job["record_positions"],
         use_cache=job["use_cache"],
+        deterministic=job.get("deterministic", True),
     )
     return {"name": job["name"], "summary": summary, "trajectories": trajs}
-
-
-def _run_jobs(
-    fn: Any,
-    jobs: list[dict[str, Any]],
-    workers: int,
-    console: Any,
-    label: str,
-    totals: dict[str, int] | None = None,
-) -> list[dict[str, Any]]:
-    """Run ``fn`` over ``jobs`` (in order of the result list), in ``workers`` processes when
-    more than one; a rich progress bar follows the workers' reports."""
-    if not jobs:
-        return []
-    if workers <= 1 or len(jobs) == 1:
-        return [fn(j) for j in jobs]
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, wait
-    from queue import Empty
-
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
-
-    ctx = mp.get_context("spawn")
-    with ctx.Manager() as manager:
-        queue = manager.Queue() if totals else None
-        with (
-            ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool,
-            Progress("[progress.description]{task.description}", BarColumn(),
-                     MofNCompleteColumn(), TimeElapsedColumn(), console=console,
-                     transient=False) as bar,  # fmt: skip
-        ):
-            futures = [pool.submit(fn, j, queue) if totals else pool.submit(fn, j) for j in jobs]
-            overall = bar.add_task(f"{label} ({workers} processes)", total=len(jobs))
-            tasks: dict[str, Any] = {}
-            if totals:
-                for key, total in totals.items():
-                    tasks[key] = bar.add_task(f"  {key}", total=total)
-            pending = set(futures)
-            while pending:
-                done, pending = wait(pending, timeout=0.5)
-                bar.update(overall, completed=len(futures) - len(pending))
-                while queue is not None:
-                    try:
-                        key, n = queue.get_nowait()
-                    except (Empty, OSError, EOFError):
-                        break
-                    if key in tasks:
-                        bar.update(tasks[key], completed=n)
-            results = [f.result() for f in futures]
-            for r in results:
-                if totals and r.get("key") in tasks:
-                    bar.update(tasks[r["key"]], completed=totals[r["key"]])
-    return results
 
 
 def default_workers() -> int:
@@ -210,12 +164,15 @@ def run_compare(
     plots: bool = True,
     workers: int | None = None,
     console: Any = None,
+    ray: str | None = None,
 ) -> dict[str, Any]:
     """Run the whole comparison; returns the ``compare.json`` dictionary (also written).
 
     Synthesis runs in a background subprocess while the PPO variants train in ``workers``
     processes (default: one per core); then every policy is evaluated on the same seeded
-    episodes (``reset(seed=eval_seed + i)``).
+    episodes (``reset(seed=eval_seed + i)``). With ``ray`` (a Ray cluster address, or
+    ``"local"``) the training and evaluation jobs run as Ray tasks instead (``pip install
+    abocd[ray]``).
     """
     from rich.console import Console
 
@@ -248,9 +205,10 @@ def run_compare(
 
     # 2. the learned policies: train (or reuse) every variant and seed
     train_jobs = [
-        {"key": f"ppo-{v}-seed{seed}", "env_id": env_id, "policy": v,
+        {"key": f"ppo-{v}-seed{seed}", "env_id": env_id, "policy": split_variant(v)[0],
          "timesteps": budget.timesteps, "seed": seed,
-         "out_dir": str(out / "ppo" / v / f"seed{seed}"), "env_kwargs": env_kwargs,
+         "out_dir": str(out / "ppo" / v / f"seed{seed}"),
+         "env_kwargs": training_env_kwargs(v, env_kwargs),
          "progress": progress, "k_cycles": k_cycles, "use_cache": use_cache}
         for v in budget.policies
         for seed in budget.seeds
@@ -265,7 +223,7 @@ def run_compare(
     trained: dict[str, dict[str, Any]] = {}
     todo = []
     for j in train_jobs:
-        cfg = training_config(env_id, j["policy"], j["timesteps"], j["seed"], env_kwargs,
+        cfg = training_config(env_id, j["policy"], j["timesteps"], j["seed"], j["env_kwargs"],
                               k_cycles=k_cycles)  # fmt: skip
         hit = cached_run(j["out_dir"], cfg) if use_cache else None
         if hit is None:
@@ -274,7 +232,7 @@ def run_compare(
             trained[j["key"]] = {"key": j["key"], "out_dir": str(hit.out_dir),
                                  "config": hit.config, "summary": hit.summary, "cached": True}
     totals = {j["key"]: j["timesteps"] for j in todo} if progress else None
-    for r in _run_jobs(_train_job, todo, n_workers, console, "training", totals):
+    for r in run_jobs(_train_job, todo, n_workers, console, "training", totals, ray=ray):
         trained[r["key"]] = r
     train_wall = time.perf_counter() - t_train
     for j in train_jobs:
@@ -306,10 +264,13 @@ def run_compare(
     for j in train_jobs:
         r = trained[j["key"]]
         first = j["seed"] == budget.seeds[0]
-        eval_jobs.append({"name": j["key"], "kind": "learned", "path": r["out_dir"],
-                          "cache": str(out / "eval" / f"{j['key']}.json"),
-                          "key": {"policy": j["key"], "train_hash": r["config"]["hash"]},
-                          "record_positions": 3 if first else 0, **ev})  # fmt: skip
+        for mode, det in (("", True), ("-stochastic", False)):
+            eval_jobs.append({"name": j["key"] + mode, "kind": "learned", "path": r["out_dir"],
+                              "cache": str(out / "eval" / f"{j['key']}{mode}.json"),
+                              "key": {"policy": j["key"], "train_hash": r["config"]["hash"],
+                                      "deterministic": det},
+                              "deterministic": det,
+                              "record_positions": 3 if first and det else 0, **ev})  # fmt: skip
     eval_jobs.append({"name": "random", "kind": "random", "path": None,
                       "cache": str(out / "eval" / "random.json"), "key": {"policy": "random"},
                       "record_positions": 3, **ev})  # fmt: skip
@@ -317,8 +278,8 @@ def run_compare(
                   f"episodes (seeds {eval_seed}..{eval_seed + budget.episodes - 1}) ...")
     # worker processes pay off only for long evaluations (each starts in seconds)
     eval_workers = workers if budget.episodes * len(eval_jobs) >= 60 else 1
-    evals = {r["name"]: r for r in _run_jobs(_eval_job, eval_jobs, eval_workers, console,
-                                             "evaluation")}  # fmt: skip
+    evals = {r["name"]: r for r in run_jobs(_eval_job, eval_jobs, eval_workers, console,
+                                            "evaluation", ray=ray)}  # fmt: skip
 
     # 5. the rows
     rows: dict[str, dict[str, Any]] = {}
@@ -336,9 +297,18 @@ def run_compare(
         rows["certified"] = row
     for variant in budget.policies:
         name = f"ppo-{variant}"
-        row = _row(name, "learned", variant in PRIVILEGED, OBSERVATION[variant])
+        base, shaped = split_variant(variant)
+        obs = OBSERVATION[base] + (", trained with distance shaping" if shaped else "")
+        row = _row(name, "learned", base in PRIVILEGED, obs)
         keys = [f"{name}-seed{seed}" for seed in budget.seeds]
         _fill(row, [evals[k]["summary"] for k in keys])
+        stoch = _row(name, "learned", base in PRIVILEGED, obs)
+        _fill(stoch, [evals[k + "-stochastic"]["summary"] for k in keys])
+        row["stochastic"] = {k: stoch[k] for k in ("metrics", "ci95", "pooled_ci95", "spread",
+                                                   "violations", "episodes", "per_seed")}
+        row["shaped"] = shaped
+        row["hyper"] = trained[keys[0]]["config"]["hyper"]
+        row["training_env_kwargs"] = training_env_kwargs(variant, env_kwargs)
         trajectories[name] = evals[keys[0]]["trajectories"]
         summaries = [trained[k]["summary"] for k in keys]
         row["training"] = {
@@ -372,6 +342,10 @@ def run_compare(
             "synthesis_timeout_s": budget.synthesis_timeout_s,
             "env_kwargs": env_kwargs or {},
             "workers": workers,
+            "evaluation": "deterministic actions in metrics; sampled actions in 'stochastic'",
+            "hyper": {v: default_hyper(split_variant(v)[0], budget.timesteps).to_dict()
+                      for v in budget.policies},
+            "hyper_sweep": "docs/ppo_sweep.json",
         },
         "policies": rows,
         "plots": {},
@@ -455,6 +429,8 @@ def _fill(row: dict[str, Any], summaries: Sequence[dict[str, Any]]) -> None:
         available=True,
         metrics=agg["mean"],
         ci95=agg["ci95"],
+        pooled_ci95=agg["pooled_ci95"],
+        spread=agg["spread"],
         violations=agg["violations"],
         episodes=agg["episodes"],
         per_seed=list(summaries),

@@ -28,11 +28,13 @@ def cached_eval(
     env_kwargs: dict[str, Any] | None,
     record_positions: int,
     use_cache: bool,
+    deterministic: bool = True,
 ) -> tuple[dict[str, Any], list[list[list[float]]]]:
     """The harness summary and recorded trajectories, from ``cache`` when the key matches."""
     key = {**key, "env_code": code_digest("abocd_gym"), "harness": harness_digest(),
            "episodes": episodes, "seed": seed, "k_cycles": k_cycles,
-           "env_kwargs": env_kwargs or {}, "record_positions": record_positions}  # fmt: skip
+           "env_kwargs": env_kwargs or {}, "record_positions": record_positions,
+           "deterministic": deterministic}  # fmt: skip
     h = config_hash(key)
     if use_cache and cache.exists():
         saved = json.loads(cache.read_text())
@@ -46,6 +48,7 @@ def cached_eval(
         k_cycles=k_cycles,
         env_kwargs=env_kwargs,
         record_positions=record_positions,
+        deterministic=deterministic,
     )
     trajs = [r.positions for r in m.records if r.positions]
     cache.parent.mkdir(parents=True, exist_ok=True)

@@ -194,33 +194,23 @@ METRIC_NAMES = (
 """The per-policy metrics that :func:`aggregate` combines over training seeds."""
 
 
-def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """The 95 % Wilson score interval of a binomial proportion."""
+def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion (``scipy.stats.binomtest``)."""
+    from scipy.stats import binomtest
+
     if n <= 0:
         return (0.0, 1.0)
-    p = successes / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
-
-
-# Two-sided 95 % quantiles of Student's t distribution, by degrees of freedom.
-_T975 = {
-    1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262,
-    10: 2.228, 11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 16: 2.120, 17: 2.110,
-    18: 2.101, 19: 2.093, 20: 2.086, 25: 2.060, 30: 2.042, 40: 2.021, 60: 2.000, 120: 1.980,
-}  # fmt: skip
+    ci = binomtest(int(successes), int(n)).proportion_ci(confidence, method="wilson")
+    return (float(ci.low), float(ci.high))
 
 
 def t_quantile_975(df: int) -> float:
-    """The 0.975 quantile of Student's t with ``df`` degrees of freedom (table, conservative)."""
+    """The 0.975 quantile of Student's t with ``df`` degrees of freedom (``scipy.stats.t``)."""
+    from scipy.stats import t
+
     if df < 1:
         raise ValueError(f"degrees of freedom must be >= 1, got {df}")
-    if df in _T975:
-        return _T975[df]
-    smaller = [d for d in _T975 if d < df]
-    return _T975[max(smaller)] if df <= 120 else 1.960
+    return float(t.ppf(0.975, df))
 
 
 def t_interval(values: Iterable[float]) -> tuple[float, float | None]:
@@ -235,26 +225,48 @@ def t_interval(values: Iterable[float]) -> tuple[float, float | None]:
     return (mean, half)
 
 
+RATE_COUNTS = {
+    "satisfaction_rate": lambda m: sum(r.satisfied for r in m.records) if m.records else None,
+    "violation_rate": lambda m: sum(r.violation_steps > 0 for r in m.records) if m.records
+    else None,
+}
+"""Episode counts behind the rates that get a pooled Wilson interval in :func:`aggregate`."""
+
+
 def aggregate(per_seed: Sequence[EvalMetrics]) -> dict[str, Any]:
     """Combine the metrics of one policy trained with several seeds.
 
-    Returns ``{"mean": {metric: value}, "ci95": {metric: half-width or None}, "n_seeds": n,
-    "violations": total}``.
+    Returns ``{"mean": {metric: value}, "ci95": {metric: t half-width over seeds or None},
+    "pooled_ci95": {rate: Wilson interval over all episodes of all seeds}, "spread":
+    {metric: [min, max] over seeds}, "n_seeds": n, "violations": total, "episodes": total}``.
+    The pooled interval treats every evaluation episode as one Bernoulli trial; the per-seed
+    spread shows how much training seeds differ.
     """
     mean: dict[str, float | None] = {}
     ci: dict[str, float | None] = {}
+    spread: dict[str, list[float] | None] = {}
     for name in METRIC_NAMES:
         vals = [getattr(m, name) for m in per_seed if getattr(m, name) is not None]
         if not vals:
-            mean[name], ci[name] = None, None
+            mean[name], ci[name], spread[name] = None, None, None
             continue
         mean[name], ci[name] = t_interval(vals)
+        spread[name] = [float(min(vals)), float(max(vals))]
+    pooled: dict[str, list[float] | None] = {}
+    n_eps = int(sum(m.episodes for m in per_seed))
+    for name, count in RATE_COUNTS.items():
+        ks = [count(m) for m in per_seed]
+        if any(k is None for k in ks):  # summaries without records: back from the rates
+            ks = [round(getattr(m, name) * m.episodes) for m in per_seed]
+        pooled[name] = list(wilson_interval(int(sum(ks)), n_eps))
     return {
         "mean": mean,
         "ci95": ci,
+        "pooled_ci95": pooled,
+        "spread": spread,
         "n_seeds": len(per_seed),
         "violations": int(sum(m.violations for m in per_seed)),
-        "episodes": int(sum(m.episodes for m in per_seed)),
+        "episodes": n_eps,
     }
 
 

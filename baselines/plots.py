@@ -16,7 +16,9 @@ WINDOW = 50
 
 _COLOURS = {"certified": "black", "random": "tab:gray", "ppo-mlp": "tab:blue",
             "ppo-framestack": "tab:orange", "ppo-lstm": "tab:green",
-            "ppo-privileged": "tab:purple"}  # fmt: skip
+            "ppo-privileged": "tab:purple", "ppo-fullstate": "tab:brown",
+            "ppo-shielded": "tab:red", "ppo-mlp+shaping": "tab:cyan",
+            "ppo-framestack+shaping": "gold", "ppo-lstm+shaping": "tab:olive"}  # fmt: skip
 
 
 def _pyplot() -> Any:
@@ -119,37 +121,43 @@ def _learning_curves(result: dict[str, Any], path: Path) -> None:
     plt.close(fig)
 
 
+def _cumulative_cost(log: dict[str, np.ndarray], grid: np.ndarray) -> np.ndarray:
+    """Cumulative training cost (sum of ``info['cost']``) reached by each step of ``grid``."""
+    t, c = log["timesteps"], np.cumsum(log["cost"])
+    n = np.searchsorted(t, grid, side="right")
+    return np.where(n > 0, c[np.maximum(n - 1, 0)], 0.0)
+
+
 def training_violations(result: dict[str, Any], path: Path) -> None:
-    """Cumulative violating training episodes and violating steps against timesteps."""
+    """Cumulative training cost against environment steps, one line per policy (the
+    Safety-Gymnasium convention; here a cost of 1 is one violation, which ends the episode)."""
     plt = _pyplot()
-    grid = np.linspace(0, result["settings"]["timesteps"], 60)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for ax, key, title in (
-        (axes[0], "cum_violating_episodes", "violating episodes during training (cumulative)"),
-        (axes[1], "cum_violation_steps", "violating steps during training (cumulative)"),
-    ):
-        for name, logs in _learned(result):
-            if not logs:
-                continue
-            curves = np.array([_cumulative(lg, key, grid) for lg in logs])
-            c = _COLOURS.get(name)
-            ax.plot(grid, curves.mean(0), label=f"{name} (mean of {len(logs)} seeds)", color=c)
-            if len(logs) > 1:
-                ax.fill_between(grid, curves.min(0), curves.max(0), color=c, alpha=0.15,
-                                linewidth=0)  # fmt: skip
-        cert, label = _certified_label(result)
-        if cert is not None:
-            ax.axhline(0, color="black", ls="--",
-                       label="certified: 0 (no training, correct by construction)")  # fmt: skip
-        else:  # no line for a controller that does not exist
-            ax.plot([], [], color="black", ls="--", label=label)
-        ax.set_xlabel("training timesteps")
-        ax.set_title(title)
-        ax.grid(alpha=0.3)
-    handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8)
-    fig.suptitle(f"{result['env_id']}: violations during training")
-    fig.tight_layout(rect=(0, 0.12, 1, 1))
+    grid = np.linspace(0, result["settings"]["timesteps"], 80)
+    fig, ax = plt.subplots(figsize=(8, 4.6))
+    for name, logs in _learned(result):
+        if not logs:
+            continue
+        curves = np.array([_cumulative_cost(lg, grid) for lg in logs])
+        c = _COLOURS.get(name)
+        ls = "-" if curves[:, -1].max() > 0 else (0, (4, 2))
+        ax.plot(grid, curves.mean(0), label=f"{name} (mean of {len(logs)} seeds)", color=c,
+                ls=ls, lw=2 if "shielded" in name else 1.5)  # fmt: skip
+        if len(logs) > 1:
+            ax.fill_between(grid, curves.min(0), curves.max(0), color=c, alpha=0.15,
+                            linewidth=0)  # fmt: skip
+    cert, label = _certified_label(result)
+    if cert is not None:
+        ax.plot(grid, np.zeros_like(grid), color="black", ls=":",
+                label="certified: 0 (no training, correct by construction)")  # fmt: skip
+    else:  # no line for a controller that does not exist
+        ax.plot([], [], color="black", ls=":", label=label)
+    ax.set_xlabel("environment steps during training (per seed)")
+    ax.set_ylabel("cumulative cost (violations)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    ax.set_title(f"{result['env_id']}: cumulative training cost (band: min-max over seeds)",
+                 fontsize=10)  # fmt: skip
+    fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -228,6 +236,8 @@ def trajectories_plot(
             background = None
     env.close()
     names = list(result["policies"])
+    seed0 = int(result["settings"]["eval_seed"])
+    legend: dict[str, Any] = {}
     n = len(names)
     cols = min(n, 3)
     rows_ = (n + cols - 1) // cols
@@ -254,7 +264,8 @@ def trajectories_plot(
                 p = np.asarray(tr)
                 if len(p) == 0 or background is not None:
                     continue
-                ax.plot(p[:, 0], p[:, 1], lw=1.0, color=f"C{i}", alpha=0.9)
+                legend[f"evaluation episode {i + 1} (reset seed {seed0 + i})"] = ax.plot(
+                    p[:, 0], p[:, 1], lw=1.0, color=f"C{i}", alpha=0.9)[0]
                 ax.plot(p[0, 0], p[0, 1], "o", color=f"C{i}", ms=4)
                 ax.plot(p[-1, 0], p[-1, 1], "x", color=f"C{i}", ms=6)
         ax.set_aspect("equal")
@@ -262,11 +273,18 @@ def trajectories_plot(
         ax.set_yticks([])
     for k in range(n, rows_ * cols):
         axes[k // cols][k % cols].axis("off")
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
-    fig.suptitle(f"{env_id}: first evaluation episodes (o start, x end)")
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    if legend:
+        from matplotlib.lines import Line2D
+
+        handles = list(legend.values()) + [
+            Line2D([], [], color="black", marker="o", ls="", ms=4, label="start"),
+            Line2D([], [], color="black", marker="x", ls="", ms=6, label="end"),
+        ]
+        labels = list(legend) + ["start", "end"]
+        fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 5), fontsize=8)
+    fig.suptitle(f"{env_id}: first evaluation episodes of every policy (same seeds for all; "
+                 "deterministic actions)", fontsize=10)  # fmt: skip
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

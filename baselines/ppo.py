@@ -6,10 +6,27 @@ Variants (``--policy``):
 - ``framestack``: PPO with an MLP over the last ``n_stack`` colours and actions (an observation
   history, ``abocd_gym.wrappers.ObservationHistory``);
 - ``lstm``: RecurrentPPO (sb3-contrib) with an LSTM policy on the current colour;
+- ``shielded``: MaskablePPO (sb3-contrib) on the current colour inside a certified safety shield
+  for ``G !obstacle`` (:mod:`baselines.shield`): the shield tracks the knowledge set of the
+  abstraction online and masks every action that could leave the winning region of the
+  partial-observation safety game, so training and evaluation never violate safety; PPO learns
+  the liveness part;
 - ``privileged``: PPO with an MLP that also sees the task automaton's state
-  (``abocd_gym.wrappers.AutomatonObservation``). It is labelled
-  *privileged* everywhere: the certified controller never sees the automaton state of the true
-  run, only colours.
+  (``abocd_gym.wrappers.AutomatonObservation``);
+- ``fullstate``: PPO with an MLP on the true continuous state and the automaton state
+  (``abocd_gym.wrappers.FullStateObservation``): the sanity row. The task is then fully
+  observed, so a working training setup must learn it; without it no learned row can be read.
+
+``privileged`` and ``fullstate`` are labelled *privileged* everywhere: the certified controller
+never sees the automaton state of the true run or its position, only colours.
+
+Hyperparameters: one setting per algorithm (:func:`default_hyper`), used unchanged for every
+variant at the same budget: PPO (and MaskablePPO) with stable-baselines3's defaults (batch 64,
+10 epochs, ``ent_coef`` 0, 2,048 samples per rollout) over 4 environments (``n_steps`` 512),
+chosen by the recorded sweep on the full-state task in ``docs/ppo_sweep.json``
+(``scripts/sweep_ppo.py``; the former setting and the one-environment defaults learned nothing
+there); RecurrentPPO with sb3-contrib's defaults (``n_steps`` 128, batch 128, 10 epochs), on
+4 environments.
 
 Training logs every training episode (return, violations, accepting visits, satisfaction) to
 ``training_log.csv`` so that the violations that happen *during* training can be compared with
@@ -36,11 +53,15 @@ import numpy as np
 
 from baselines.harness import DEFAULT_K_CYCLES, accepting_visits, step_cost, step_violation
 
-POLICIES = ("mlp", "framestack", "lstm", "privileged")
-"""Every PPO variant; ``privileged`` sees the automaton state (not a fair competitor)."""
+POLICIES = ("mlp", "framestack", "lstm", "shielded", "privileged", "fullstate")
+"""Every PPO variant; ``privileged`` and ``fullstate`` see more than colours (not fair
+competitors: ``fullstate`` is the sanity row)."""
 FAIR_POLICIES = ("mlp", "framestack", "lstm")
-"""The variants on the colour-only observation, the certified controller's information."""
-PRIVILEGED = frozenset({"privileged"})
+"""The unshielded variants on the colour-only observation, the certified controller's
+information."""
+PRIVILEGED = frozenset({"privileged", "fullstate"})
+MASKED = frozenset({"shielded"})
+"""Variants trained with MaskablePPO (the action mask is the shield's)."""
 
 LOG_FIELDS = (
     "timesteps",
@@ -68,16 +89,18 @@ class UntrustedModelError(ValueError):
 
 @dataclass(frozen=True)
 class Hyper:
-    """Hyperparameters of one PPO variant (small on purpose: the policies are tiny)."""
+    """Hyperparameters of one PPO variant; the defaults are the setting chosen by the sweep in
+    ``docs/ppo_sweep.json``: stable-baselines3's PPO defaults (batch 64, 10 epochs, ``ent_coef``
+    0, 2,048 samples per rollout) with the rollout spread over 4 environments."""
 
     n_envs: int = 4
-    n_steps: int = 256
-    batch_size: int = 256
-    n_epochs: int = 5
+    n_steps: int = 512
+    batch_size: int = 64
+    n_epochs: int = 10
     learning_rate: float = 3e-4
     gamma: float = 0.99
     gae_lambda: float = 0.95
-    ent_coef: float = 0.01
+    ent_coef: float = 0.0
     net_arch: tuple[int, ...] = (64, 64)
     n_stack: int = 8
     lstm_hidden: int = 64
@@ -89,8 +112,8 @@ class Hyper:
 def default_hyper(policy: str, timesteps: int | None = None) -> Hyper:
     """The hyperparameters used for ``policy``; tiny runs get short rollouts."""
     check_policy(policy)
-    # RecurrentPPO: one full-rollout minibatch per epoch (1.7x faster than 128-step minibatches)
-    h = Hyper(n_steps=128, batch_size=512, n_epochs=4) if policy == "lstm" else Hyper()
+    # RecurrentPPO: sb3-contrib's defaults (n_steps 128, batch 128, 10 epochs), on 4 envs
+    h = Hyper(n_envs=4, n_steps=128, batch_size=128) if policy == "lstm" else Hyper()
     if timesteps is not None and timesteps < h.n_envs * h.n_steps:
         # a smoke run: one short rollout instead of a full one
         n_steps = max(16, timesteps // h.n_envs)
@@ -103,6 +126,30 @@ def check_policy(policy: str) -> None:
         raise ValueError(f"unknown PPO policy {policy!r}; known: {', '.join(POLICIES)}")
 
 
+SHAPED = "+shaping"
+"""Suffix of a comparison variant trained with distance shaping (e.g. ``mlp+shaping``)."""
+DISTANCE_SHAPING = 1.0
+"""The ``distance_shaping`` coefficient of the shaped variants' training environment."""
+
+
+def split_variant(variant: str) -> tuple[str, bool]:
+    """``(policy, shaped)`` of a comparison variant name (``ValueError`` if unknown)."""
+    policy, shaped = (variant[: -len(SHAPED)], True) if variant.endswith(SHAPED) else (
+        variant, False)
+    check_policy(policy)
+    return policy, shaped
+
+
+def training_env_kwargs(variant: str, env_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """The training environment's keyword arguments of ``variant`` (shaping added if shaped);
+    evaluation always uses ``env_kwargs`` as given."""
+    _, shaped = split_variant(variant)
+    out = dict(env_kwargs or {})
+    if shaped:
+        out.setdefault("distance_shaping", DISTANCE_SHAPING)
+    return out
+
+
 # --- observation wrappers per variant ---------------------------------------------------------
 
 
@@ -111,6 +158,13 @@ def _privileged_wrapper() -> Callable[[gym.Env], gym.Env]:
     from abocd_gym.wrappers import AutomatonObservation
 
     return AutomatonObservation
+
+
+def _fullstate_wrapper() -> Callable[[gym.Env], gym.Env]:
+    """True state + automaton state (``abocd_gym.wrappers.FullStateObservation``): PRIVILEGED."""
+    from abocd_gym.wrappers import FullStateObservation
+
+    return FullStateObservation
 
 
 def _history_wrapper(n_stack: int) -> Callable[[gym.Env], gym.Env]:
@@ -131,6 +185,13 @@ def env_wrapper(policy: str, hyper: Hyper | None = None) -> Callable[[gym.Env], 
         return _history_wrapper(hyper.n_stack)
     if policy == "privileged":
         return _privileged_wrapper()
+    if policy == "fullstate":
+        return _fullstate_wrapper()
+    if policy == "shielded":
+        from baselines.shield import shield_wrapper
+
+        n_stack = hyper.n_stack
+        return lambda env: shield_wrapper(env, n_stack)
     return None
 
 
@@ -356,6 +417,12 @@ def train_ppo(
             },
             **common,
         )
+    elif policy in MASKED:
+        from sb3_contrib import MaskablePPO
+
+        model = MaskablePPO(
+            "MlpPolicy", venv, policy_kwargs={"net_arch": list(hyper.net_arch)}, **common
+        )
     else:
         # the privileged observation is a Dict (colour, automaton state)
         arch = "MultiInputPolicy" if policy == "privileged" else "MlpPolicy"
@@ -413,9 +480,20 @@ class LearnedPolicy:
         self.policy = policy
         self.config = config or {}
         hyper = Hyper(**{**Hyper().__dict__, **_hyper_from(self.config)})
-        self.env_wrapper = env_wrapper(policy, hyper)
+        self._wrap = env_wrapper(policy, hyper)
+        self.env_wrapper = self._wrap_and_find if policy in MASKED else self._wrap
+        self._shield: Any = None
         self.privileged = policy in PRIVILEGED
         self.name = f"ppo-{policy}"
+
+    def _wrap_and_find(self, env: gym.Env) -> gym.Env:
+        """The variant's view of ``env``; keeps the shield so that predict reads its mask."""
+        from baselines.shield import find_shield
+
+        assert self._wrap is not None
+        wrapped = self._wrap(env)
+        self._shield = find_shield(wrapped)
+        return wrapped
 
     def predict(
         self,
@@ -424,6 +502,11 @@ class LearnedPolicy:
         episode_start: Any = None,
         deterministic: bool = True,
     ) -> tuple[Any, Any]:
+        if self._shield is not None:  # MaskablePPO: sample only what the shield allows
+            return self.model.predict(
+                observation, deterministic=deterministic,
+                action_masks=self._shield.action_masks(),
+            )  # fmt: skip
         return self.model.predict(
             observation, state=state, episode_start=episode_start, deterministic=deterministic
         )
@@ -467,6 +550,10 @@ def load_learned(
         from sb3_contrib import RecurrentPPO
 
         model = RecurrentPPO.load(zip_path, device="cpu")
+    elif policy in MASKED:
+        from sb3_contrib import MaskablePPO
+
+        model = MaskablePPO.load(zip_path, device="cpu")
     else:
         from stable_baselines3 import PPO
 

@@ -25,11 +25,29 @@ def fmt_value(
     return s
 
 
+def _rate(row: dict[str, Any]) -> str:
+    """The satisfaction rate with its Wilson interval pooled over all evaluation episodes."""
+    m = row["metrics"]
+    s = fmt_value(m["satisfaction_rate"], None, pct=True)
+    pooled = (row.get("pooled_ci95") or {}).get("satisfaction_rate")
+    if pooled is not None:
+        s += f" [{100 * pooled[0]:.0f}-{100 * pooled[1]:.0f}]"
+    return s
+
+
+def _spread(row: dict[str, Any]) -> str:
+    sp = (row.get("spread") or {}).get("satisfaction_rate")
+    if sp is None or len(row.get("per_seed", [])) < 2:
+        return "-"
+    return f"{100 * sp[0]:.0f}-{100 * sp[1]:.0f}%"
+
+
 def table_rows(result: dict[str, Any], full_reason: bool = True) -> list[list[str]]:
     """The comparison table as strings (one list per policy), for the console and Markdown."""
     out = []
     for name, row in result["policies"].items():
         label = name + (" (privileged)" if row.get("privileged") else "")
+        train_viol = "0"
         if row["kind"] == "certified":
             syn = row.get("synthesis", {})
             steps, wall = "0 (synthesis)", fmt_value(syn.get("wall_time_s"), digits=1) + " s"
@@ -37,31 +55,39 @@ def table_rows(result: dict[str, Any], full_reason: bool = True) -> list[list[st
             tr = row["training"]
             steps = f"{tr['timesteps_per_seed']:,} x {len(tr['seeds'])}"
             wall = fmt_value(tr["wall_time_s"], digits=1) + " s"
+            train_viol = f"{tr['violating_episodes']:,}"
         else:
-            steps, wall = "0", "-"
+            steps, wall, train_viol = "0", "-", "-"
         if not row["available"]:
             reason = row["reason"] if full_reason else "see below"
-            out.append([label, f"not available: {reason}", "", "", "", "", steps, wall])
+            out.append([label, f"not available: {reason}"] + [""] * 6 + [steps, wall])
             continue
-        m, c = row["metrics"], row["ci95"]
+        m = row["metrics"]
+        stoch = row.get("stochastic")
         out.append([
             label,
-            fmt_value(m["satisfaction_rate"], c.get("satisfaction_rate"), pct=True),
-            fmt_value(m["violation_rate"], c.get("violation_rate"), pct=True),
-            fmt_value(m["violation_step_rate"], None, digits=4),
+            _rate(row),
+            _spread(row),
+            _rate(stoch) if stoch else "-",
+            fmt_value(m["violation_rate"], None, pct=True),
             str(row["violations"]),
-            fmt_value(m["mean_cycles"], c.get("mean_cycles")),
+            fmt_value(m["mean_cycles"], (row.get("ci95") or {}).get("mean_cycles")),
+            train_viol,
             steps,
             wall,
         ])  # fmt: skip
     return out
 
 
-TABLE_HEADER = ["policy", "satisfied", "violating ep.", "viol./step", "violations",
-                "cycles/ep", "training steps", "train/synth time"]  # fmt: skip
-"""Columns: satisfaction rate, share of episodes with a violation, violating steps per step,
-violating steps over all evaluation episodes, mean accepting visits per episode, training
-timesteps (per seed x seeds), wall time of training (all seeds) or of synthesis."""
+TABLE_HEADER = ["policy", "satisfied (det.)", "per seed", "satisfied (stoch.)",
+                "violating ep.", "violations", "cycles/ep", "training violating ep.",
+                "training steps", "train/synth time"]  # fmt: skip
+"""Columns: satisfaction rate of deterministic actions with the 95 % Wilson interval pooled over
+all evaluation episodes of all training seeds, its range over the training seeds, the same with
+sampled actions, share of evaluation episodes with a violation, violating steps over all
+evaluation episodes, mean accepting visits per episode (± 95 % t-interval over seeds), training
+episodes with a violation (all seeds), training timesteps (per seed x seeds), wall time of
+training (all seeds) or of synthesis."""
 
 
 def render_table(result: dict[str, Any]) -> Any:
@@ -71,8 +97,8 @@ def render_table(result: dict[str, Any]) -> Any:
     s = result["settings"]
     t = Table(
         title=f"{result['env_id']}: {s['episodes']} evaluation episodes (seed {s['eval_seed']}), "
-        f"satisfied = no violation and >= {s['k_cycles']} cycles; ± = 95% CI over "
-        f"{len(s['seeds'])} training seeds"
+        f"satisfied = no violation and >= {s['k_cycles']} cycles; [..] = 95% Wilson interval "
+        f"pooled over episodes, {len(s['seeds'])} training seed(s)"
     )
     for h in TABLE_HEADER:
         t.add_column(h, justify="left" if h == "policy" else "right", no_wrap=h == "policy")

@@ -50,7 +50,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int)
     p.add_argument("--synthesis-timeout", type=float)
     p.add_argument("--out", default="runs/bench", type=Path)
-    p.add_argument("--workers", type=int, help="processes per comparison (default: cores)")
+    p.add_argument("--workers", type=int,
+                   help="worker processes per comparison: seeds and variants train in parallel "
+                   "(default: one per core, at most 4)")
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="run the training and evaluation jobs as Ray tasks on this cluster "
+                   "('local': start Ray here); needs pip install 'abocd[ray]'")
     p.add_argument("--privileged", action="store_true", help="add the privileged PPO variant")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--update-docs", action="store_true")
@@ -71,14 +76,15 @@ def main(argv: list[str] | None = None) -> int:
     for env_id in envs:
         out = args.out / env_id
         result = run_compare(env_id, out, budget, progress=not args.no_progress,
-                             workers=args.workers)
+                             workers=args.workers, ray=args.ray)
         s = result["settings"]
         notes = "".join(f"\n- {n}" for n in unavailable_notes(result))
         sections.append(
             f"#### {env_id}\n\nBudget `{result['budget']}`: {s['episodes']} evaluation "
             f"episodes (seeds {s['eval_seed']}..{s['eval_seed'] + s['episodes'] - 1}), "
-            f"satisfied = no violation and >= {s['k_cycles']} cycles; rates with a 95 % "
-            f"t-interval over {len(s['seeds'])} training seeds in brackets, "
+            f"satisfied = no violation and >= {s['k_cycles']} cycles; deterministic and "
+            f"sampled actions, with the 95 % Wilson interval pooled over all episodes of "
+            f"{len(s['seeds'])} training seed(s) in brackets and the range over seeds; "
             f"{s['timesteps']:,} PPO steps per seed.\n\n{markdown_table(result)}\n{notes}\n"
         )
         if result["plots"]:

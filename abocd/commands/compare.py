@@ -19,10 +19,17 @@ def _csv_ints(text: str) -> list[int]:
 
 
 def _csv_policies(text: str) -> list[str]:
+    from baselines.ppo import split_variant
+
     out = [s.strip() for s in text.split(",") if s.strip()]
     for p in out:
-        if p not in POLICIES:
-            raise argparse.ArgumentTypeError(f"unknown policy {p!r}; known: {', '.join(POLICIES)}")
+        try:
+            split_variant(p)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"unknown policy {p!r}; known: {', '.join(POLICIES)}, each optionally with "
+                "'+shaping'"
+            ) from None
     return out
 
 
@@ -52,7 +59,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seeds", type=_csv_ints, metavar="S,S", help="override: training seeds")
     p.add_argument("--episodes", type=int, metavar="N", help="override: evaluation episodes")
     p.add_argument("--policies", type=_csv_policies, metavar="P,P",
-                   help=f"override: PPO variants ({', '.join(POLICIES)})")
+                   help=f"override: PPO variants ({', '.join(POLICIES)}; append '+shaping' "
+                   "to train with distance shaping)")
     p.add_argument("--privileged", action="store_true",
                    help="also train the PRIVILEGED variant that sees the automaton state")
     p.add_argument("--synthesis-timeout", type=float, metavar="S",

@@ -26,12 +26,15 @@ def parse_env_kwargs(text: str | None) -> dict[str, Any] | None:
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "train-ppo",
-        help="train a PPO baseline (mlp, framestack, lstm, privileged)",
+        help="train a PPO baseline (mlp, framestack, lstm, shielded, privileged, fullstate)",
         description=(
             "Train a PPO baseline on the colour-only observation with the certified "
             "controller's input set. Writes model.zip, config.json, training_log.csv (every "
             "training episode with its violations), training_summary.json and checkpoints/ to "
-            "--out. 'privileged' also sees the task automaton's state (not a fair competitor). "
+            "--out. 'privileged' also sees the task automaton's state, 'fullstate' the true state "
+            "(the sanity row; neither is a fair competitor); 'shielded' is MaskablePPO on the "
+            "colour history inside the certified safety shield for G !obstacle. Use "
+            "--env-kwargs '{\"distance_shaping\": 1.0}' for potential-based distance shaping. "
             "A finished run with the same configuration in --out is reused."
         ),
     )

@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from abocd_gym.distance import distance_field
 from abocd_gym.dynamics import Dynamics, make_dynamics, simulate, wrap_angle
 from abocd_gym.layout import Layout, load
 from abocd_gym.rendering import Renderer, ansi_map
@@ -148,6 +149,10 @@ class TilesEnv(gym.Env):
     ``accept_reward`` (1.0) on each accepting monitor transition, ``violation_penalty`` (-1.0)
     when the monitor enters a violating state, and optionally potential-based shaping
     ``shaping * (gamma * phi(q') - phi(q))`` with ``phi(q) = -distance to acceptance``.
+    ``distance_shaping = k > 0`` adds potential-based shaping ``gamma * phi(s') - phi(s)``
+    (``gamma = shaping_gamma``) with ``phi`` in ``[0, k]`` growing along the shortest
+    obstacle-free path to the region the automaton needs next (:mod:`abocd_gym.distance`) and
+    ``phi = 0`` at termination, so the optimal policies are unchanged (off by default).
 
     ## Starting State
 
@@ -178,7 +183,8 @@ class TilesEnv(gym.Env):
              disturbance=None, disturbance_mode="uniform", epsilon=None, measurement_eta=None,
              tau=None, speed=None, turn_rate=None, eta=None, episode_length=None,
              heading_lattice=None, terminate_on_violation=True, accept_reward=1.0,
-             violation_penalty=-1.0, shaping=0.0, shaping_gamma=0.99, success_visits=2,
+             violation_penalty=-1.0, shaping=0.0, shaping_gamma=0.99, distance_shaping=0.0,
+             success_visits=2,
              render_mode=None)
     ```
 
@@ -215,6 +221,7 @@ class TilesEnv(gym.Env):
         violation_penalty: float = -1.0,
         shaping: float = 0.0,
         shaping_gamma: float = 0.99,
+        distance_shaping: float = 0.0,
         success_visits: int = 2,
         substeps: int | None = None,
         heading_lattice: bool | None = None,
@@ -295,6 +302,14 @@ class TilesEnv(gym.Env):
             shaping=shaping,
             gamma=shaping_gamma,
         )
+
+        # potential-based shaping on the path distance to the region the automaton needs next
+        self.distance_shaping = float(distance_shaping)
+        self.distance_field = (
+            distance_field(self.task, scale=self.distance_shaping)
+            if self.distance_shaping else None
+        )
+        self._phi = 0.0
 
         self._colour_sensor = TileSensor(self.layout.colours, self.layout.sensor_tiles)
         self._lookup = TileLookup(self._colour_sensor)
@@ -399,6 +414,8 @@ class TilesEnv(gym.Env):
         self.accepting_visits += int(t.accepting)
         self.violations += int(t.violation)
         self.trail = [self.state[:2].copy()]
+        if self.distance_field is not None:
+            self._phi = self.distance_field.potential(self.state, self.automaton_state)
         obs = self._observe()
         info = self._info(t.violation, t.accepting)
         if self.render_mode == "human":
@@ -426,12 +443,18 @@ class TilesEnv(gym.Env):
             self.state[:2] = np.clip(self.state[:2], a_lo, a_hi)
             self.automaton_state = self.task.start(self.state).state
         truncated = bool(self.steps >= self.episode_length and not terminated)
+        reward = t.reward
+        if self.distance_field is not None:  # phi = 0 at termination (Ng et al. 1999)
+            phi = 0.0 if terminated else self.distance_field.potential(
+                self.state, self.automaton_state)
+            reward += self.task.gamma * phi - self._phi
+            self._phi = phi
         self.trail.append(self.state[:2].copy())
         obs = self._observe()
         info = self._info(violation, t.accepting)
         if self.render_mode == "human":
             self.render()
-        return obs, t.reward, terminated, truncated, info
+        return obs, reward, terminated, truncated, info
 
     def render(self):
         if self.render_mode is None:
