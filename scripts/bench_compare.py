@@ -2,9 +2,13 @@
 
     python scripts/bench_compare.py                      # budget "full" on every ABoCD env
     python scripts/bench_compare.py --envs ABoCD-Tiles-v0 --timesteps 100000 --seeds 0,1,2
+    python scripts/bench_compare.py --ray auto             # the jobs as tasks on a Ray cluster
     python scripts/bench_compare.py --update-docs        # also rewrite the table in
                                                          # docs/comparison.md
 
+Within an environment the training runs (every variant and seed) and then the evaluations run
+in parallel worker processes (``--workers``, default one per core up to 4), or as Ray tasks on
+a cluster with ``--ray ADDRESS`` (``pip install 'abocd[ray]'``; Ray is imported only then).
 Each environment gets its own ``abocd compare`` run in ``OUT/<env id>/`` (cached, so an
 interrupted study resumes where it stopped). The combined Markdown table goes to
 ``OUT/table.md``; with ``--update-docs`` it replaces the block between the markers
@@ -56,6 +60,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--ray", metavar="ADDRESS",
                    help="run the training and evaluation jobs as Ray tasks on this cluster "
                    "('local': start Ray here); needs pip install 'abocd[ray]'")
+    p.add_argument("--policies", help="comma-separated PPO variants (default: the budget's; "
+                   "'+shaping' after a name trains it with distance shaping)")
     p.add_argument("--privileged", action="store_true", help="add the privileged PPO variant")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--update-docs", action="store_true")
@@ -63,8 +69,10 @@ def main(argv: list[str] | None = None) -> int:
 
     envs = args.envs.split(",") if args.envs else suite_envs()
     seeds = [int(s) for s in args.seeds.split(",")] if args.seeds else None
+    policies = args.policies.split(",") if args.policies else None
     budget = get_budget(args.budget, timesteps=args.timesteps, seeds=seeds,
-                        episodes=args.episodes, synthesis_timeout_s=args.synthesis_timeout)
+                        episodes=args.episodes, synthesis_timeout_s=args.synthesis_timeout,
+                        policies=policies)
     if args.privileged and "privileged" not in budget.policies:
         budget = get_budget(args.budget, timesteps=budget.timesteps, seeds=budget.seeds,
                             episodes=budget.episodes,

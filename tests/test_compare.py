@@ -39,6 +39,11 @@ def test_compare_json_has_the_documented_keys(small_run: tuple[Path, dict]) -> N
     mlp = doc["policies"]["ppo-mlp"]
     assert mlp["training"]["seeds"] == [0, 1] and len(mlp["per_seed"]) == 2
     assert set(mlp["ci95"]) == set(METRIC_NAMES)
+    # pooled Wilson interval over both seeds' episodes, the per-seed range, sampled actions
+    lo, hi = mlp["pooled_ci95"]["satisfaction_rate"]
+    assert 0 <= lo <= mlp["metrics"]["satisfaction_rate"] <= hi <= 1
+    assert len(mlp["stochastic"]["per_seed"]) == 2 and mlp["stochastic"]["episodes"] == 40
+    assert doc["settings"]["hyper"]["mlp"]["batch_size"] == 64
     assert "synthesis" in doc["policies"]["certified"]
     for plot in ("learning_curves", "training_violations", "trajectories"):
         assert (out / doc["plots"][plot]).stat().st_size > 0
@@ -100,7 +105,10 @@ def test_evaluate_cli(small_run: tuple[Path, dict], tmp_path: Path) -> None:
 
 def test_budgets_and_overrides() -> None:
     demo = get_budget("demo")
-    assert demo.seeds == (0, 1) and demo.policies == ("mlp", "framestack", "lstm")
+    assert demo.seeds == (0,)
+    assert demo.policies == ("fullstate", "mlp", "framestack", "lstm", "shielded")
+    full = get_budget("full")
+    assert len(full.seeds) >= 5 and "mlp+shaping" in full.policies
     b = get_budget("demo", timesteps=123, seeds=[4], episodes=None)
     assert (b.timesteps, b.seeds, b.episodes) == (123, (4,), demo.episodes)
     with pytest.raises(ValueError, match="unknown budget"):

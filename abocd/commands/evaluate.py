@@ -36,6 +36,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=10_000, metavar="S")
     p.add_argument("--k-cycles", type=int, default=DEFAULT_K_CYCLES, metavar="K",
                    help="accepting visits an episode needs to be satisfied (default %(default)s)")
+    p.add_argument("--stochastic", action="store_true",
+                   help="sample a learned policy's actions (default: deterministic actions)")
     p.add_argument("--json", metavar="OUT", help="write the metrics (and episode records) here")
     p.add_argument("--env-kwargs", metavar="JSON", help="keyword arguments for gym.make")
     p.set_defaults(func=handler)
@@ -86,7 +88,8 @@ def handler(args: argparse.Namespace) -> int:
         env_kwargs = parse_env_kwargs(args.env_kwargs)
         policy = load_policy(args, env_kwargs)
         m = evaluate(policy, args.env_id, episodes=args.episodes, seed=args.seed,
-                     k_cycles=args.k_cycles, env_kwargs=env_kwargs)
+                     k_cycles=args.k_cycles, env_kwargs=env_kwargs,
+                     deterministic=not args.stochastic)
     except ValueError as err:
         print(f"abocd evaluate: {err}")
         return 2
@@ -100,6 +103,7 @@ def handler(args: argparse.Namespace) -> int:
         out = Path(args.json)
         out.parent.mkdir(parents=True, exist_ok=True)
         doc = {"env_id": args.env_id, "controller": args.controller,
+               "deterministic": not args.stochastic,
                **m.to_dict(with_records=True)}  # fmt: skip
         out.write_text(json.dumps(doc, indent=2) + "\n")
         print(f"wrote {out}")

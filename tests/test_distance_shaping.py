@@ -1,0 +1,50 @@
+"""Potential-based distance shaping: path distances around obstacles, phi = 0 at termination."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import abocd_gym  # noqa: F401
+from abocd_gym.distance import progress_letters
+
+TILES = "ABoCD-Tiles-v0"
+
+
+def test_path_distance_goes_around_the_pillar() -> None:
+    env = gym.make(TILES, distance_shaping=1.0).unwrapped
+    field, task = env.distance_field, env.task
+    q = task.monitor.initial  # the automaton waits for drop-off first (see test_task_reward)
+    assert progress_letters(task, q)
+    inside = np.array([3.5, 1.5])  # in the drop-off box
+    behind = np.array([1.0, 1.0])  # south-west of the pillar, drop-off is east
+    west = np.array([0.9, 2.1])  # west of the pillar: the straight line crosses it
+    assert field.path_distance(inside, q) == 0.0
+    straight = float(np.linalg.norm(np.array([2.8125, 2.0]) - west))
+    assert field.path_distance(west, q) > straight + 0.1
+    assert field.potential(inside, q) > field.potential(behind, q) > 0.0
+    assert math.isinf(field.path_distance(np.array([2.0, 2.0]), q))  # inside the pillar
+
+
+def test_shaping_is_potential_based_and_zero_at_termination() -> None:
+    plain = gym.make(TILES)
+    shaped = gym.make(TILES, distance_shaping=1.0)
+    assert plain.unwrapped.distance_field is None  # off by default: the reward is unchanged
+    f, gamma = shaped.unwrapped.distance_field, shaped.unwrapped.task.gamma
+    plain.reset(seed=3)
+    shaped.reset(seed=3)
+    u = shaped.unwrapped
+    phi = f.potential(u.state, u.automaton_state)
+    for _ in range(300):  # straight ahead until the wall: same disturbances in both
+        _, r0, term, trunc, _ = plain.step(0)
+        _, r1, term1, _, _ = shaped.step(0)
+        assert term == term1
+        phi2 = 0.0 if term else f.potential(u.state, u.automaton_state)
+        assert r1 - r0 == pytest.approx(gamma * phi2 - phi, abs=1e-12)
+        phi = phi2
+        if term or trunc:
+            break
+    assert term and r0 == -1.0  # it ended on a violation, where phi(s') = 0
