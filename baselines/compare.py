@@ -92,18 +92,23 @@ def _train_job(job: dict[str, Any], queue: Any = None) -> dict[str, Any]:
         def hook(n: int) -> None:
             queue.put((key, n))
 
-    tr = train_ppo(
-        job["env_id"],
-        job["policy"],
-        job["timesteps"],
-        job["seed"],
-        job["out_dir"],
-        env_kwargs=job["env_kwargs"],
-        progress=job["progress"] and queue is None,
-        k_cycles=job["k_cycles"],
-        use_cache=job["use_cache"],
-        progress_hook=hook,
-    )
+    from synthesis.shield import ShieldError
+
+    try:
+        tr = train_ppo(
+            job["env_id"],
+            job["policy"],
+            job["timesteps"],
+            job["seed"],
+            job["out_dir"],
+            env_kwargs=job["env_kwargs"],
+            progress=job["progress"] and queue is None,
+            k_cycles=job["k_cycles"],
+            use_cache=job["use_cache"],
+            progress_hook=hook,
+        )
+    except ShieldError as err:  # the shielded row is then "not available", with the reason
+        return {"key": job["key"], "error": f"no certified shield: {err}"}
     return {"key": job["key"], "out_dir": str(tr.out_dir), "config": tr.config,
             "summary": tr.summary, "cached": tr.cached}  # fmt: skip
 
@@ -237,6 +242,9 @@ def run_compare(
     train_wall = time.perf_counter() - t_train
     for j in train_jobs:
         r = trained[j["key"]]
+        if "error" in r:
+            console.print(f"  {j['key']}: {r['error']}")
+            continue
         sm = r["summary"]
         console.print(f"  {j['key']}: {sm['timesteps']:,} steps in {sm['wall_time_s']:.1f} s"
                       + (" (cached)" if r["cached"] else "")
@@ -263,6 +271,8 @@ def run_compare(
                           "record_positions": 3, **ev})  # fmt: skip
     for j in train_jobs:
         r = trained[j["key"]]
+        if "error" in r:
+            continue
         first = j["seed"] == budget.seeds[0]
         for mode, det in (("", True), ("-stochastic", False)):
             eval_jobs.append({"name": j["key"] + mode, "kind": "learned", "path": r["out_dir"],
@@ -301,6 +311,13 @@ def run_compare(
         obs = OBSERVATION[base] + (", trained with distance shaping" if shaped else "")
         row = _row(name, "learned", base in PRIVILEGED, obs)
         keys = [f"{name}-seed{seed}" for seed in budget.seeds]
+        errors = [trained[k]["error"] for k in keys if "error" in trained[k]]
+        if errors:
+            row["reason"] = errors[0]
+            row["training"] = {"timesteps_per_seed": budget.timesteps, "seeds": [],
+                               "wall_time_s": None, "violating_episodes": 0, "logs": []}
+            rows[name] = row
+            continue
         _fill(row, [evals[k]["summary"] for k in keys])
         stoch = _row(name, "learned", base in PRIVILEGED, obs)
         _fill(stoch, [evals[k + "-stochastic"]["summary"] for k in keys])

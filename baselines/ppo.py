@@ -25,8 +25,9 @@ variant at the same budget: PPO (and MaskablePPO) with stable-baselines3's defau
 10 epochs, ``ent_coef`` 0, 2,048 samples per rollout) over 4 environments (``n_steps`` 512),
 chosen by the recorded sweep on the full-state task in ``docs/ppo_sweep.json``
 (``scripts/sweep_ppo.py``; the former setting and the one-environment defaults learned nothing
-there); RecurrentPPO with sb3-contrib's defaults (``n_steps`` 128, batch 128, 10 epochs), on
-4 environments.
+there); RecurrentPPO (not swept) with sb3-contrib's ``n_steps`` 128 on 4 environments, one
+full-rollout minibatch of 512 and 4 epochs (sb3-contrib's batch 128 x 10 epochs ran 7x slower
+on this machine, too slow for the demo), ``ent_coef`` 0.
 
 Training logs every training episode (return, violations, accepting visits, satisfaction) to
 ``training_log.csv`` so that the violations that happen *during* training can be compared with
@@ -112,8 +113,9 @@ class Hyper:
 def default_hyper(policy: str, timesteps: int | None = None) -> Hyper:
     """The hyperparameters used for ``policy``; tiny runs get short rollouts."""
     check_policy(policy)
-    # RecurrentPPO: sb3-contrib's defaults (n_steps 128, batch 128, 10 epochs), on 4 envs
-    h = Hyper(n_envs=4, n_steps=128, batch_size=128) if policy == "lstm" else Hyper()
+    # RecurrentPPO: sb3-contrib's n_steps 128 on 4 envs, one full-rollout minibatch and 4
+    # epochs: sb3-contrib's defaults (batch 128, 10 epochs) ran at ~120 steps/s here, 7x slower
+    h = Hyper(n_envs=4, n_steps=128, batch_size=512, n_epochs=4) if policy == "lstm" else Hyper()
     if timesteps is not None and timesteps < h.n_envs * h.n_steps:
         # a smoke run: one short rollout instead of a full one
         n_steps = max(16, timesteps // h.n_envs)

@@ -43,7 +43,7 @@ def test_compare_json_has_the_documented_keys(small_run: tuple[Path, dict]) -> N
     lo, hi = mlp["pooled_ci95"]["satisfaction_rate"]
     assert 0 <= lo <= mlp["metrics"]["satisfaction_rate"] <= hi <= 1
     assert len(mlp["stochastic"]["per_seed"]) == 2 and mlp["stochastic"]["episodes"] == 40
-    assert doc["settings"]["hyper"]["mlp"]["batch_size"] == 64
+    assert doc["settings"]["hyper"]["mlp"]["n_epochs"] == 10  # the sweep's setting
     assert "synthesis" in doc["policies"]["certified"]
     for plot in ("learning_curves", "training_violations", "trajectories"):
         assert (out / doc["plots"][plot]).stat().st_size > 0
