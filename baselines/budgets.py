@@ -14,7 +14,7 @@ FULL_POLICIES = ("fullstate", "mlp", "framestack", "lstm", "mlp+shaping", "frame
 """The study's learned rows: every variant, the colour-only ones with and without shaping."""
 
 
-DEMO_TIMESTEPS = 100_000
+DEMO_TIMESTEPS = 75_000
 
 
 @dataclass(frozen=True)

@@ -236,6 +236,7 @@ def run_compare(
         else:
             trained[j["key"]] = {"key": j["key"], "out_dir": str(hit.out_dir),
                                  "config": hit.config, "summary": hit.summary, "cached": True}
+    todo.sort(key=lambda j: j["policy"] != "lstm")  # the slowest runs first: shorter makespan
     totals = {j["key"]: j["timesteps"] for j in todo} if progress else None
     for r in run_jobs(_train_job, todo, n_workers, console, "training", totals, ray=ray):
         trained[r["key"]] = r

@@ -79,9 +79,9 @@ def table_rows(result: dict[str, Any], full_reason: bool = True) -> list[list[st
     return out
 
 
-TABLE_HEADER = ["policy", "satisfied (det.)", "per seed", "satisfied (stoch.)",
-                "violating ep.", "violations", "cycles/ep", "training violating ep.",
-                "training steps", "train/synth time"]  # fmt: skip
+TABLE_HEADER = ["policy", "satisfied (det.)", "seeds", "satisfied (stoch.)", "viol. ep.",
+                "violations", "cycles/ep", "train. viol. ep.", "training steps",
+                "train/synth time"]  # fmt: skip
 """Columns: satisfaction rate of deterministic actions with the 95 % Wilson interval pooled over
 all evaluation episodes of all training seeds, its range over the training seeds, the same with
 sampled actions, share of evaluation episodes with a violation, violating steps over all
