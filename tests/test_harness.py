@@ -97,6 +97,17 @@ def test_intervals() -> None:
     assert agg["mean"]["satisfaction_rate"] == pytest.approx(0.5)
     assert agg["ci95"]["satisfaction_rate"] > 0.5
     assert agg["violations"] == 1
+    assert agg["spread"]["satisfaction_rate"] == [0.0, 1.0]
+    lo, hi = agg["pooled_ci95"]["satisfaction_rate"]  # 1 of 2 episodes, pooled over seeds
+    assert (lo, hi) == pytest.approx(wilson_interval(1, 2))
+    assert lo < 0.5 < hi
+
+
+def test_wilson_interval_narrows_with_more_episodes() -> None:
+    lo10, hi10 = wilson_interval(5, 10)
+    lo1k, hi1k = wilson_interval(500, 1000)
+    assert lo10 < lo1k < 0.5 < hi1k < hi10
+    assert hi1k - lo1k == pytest.approx(2 * 1.96 * (0.25 / 1000) ** 0.5, rel=0.01)
 
 
 def test_bad_arguments() -> None:

@@ -1,0 +1,29 @@
+"""The comparison's job runner: in process, in worker processes, and the optional Ray path."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import pytest
+from rich.console import Console
+
+from baselines.parallel import run_jobs
+
+
+def _square(job: dict) -> dict:
+    return {"key": job["key"], "value": job["x"] ** 2}
+
+
+def test_jobs_keep_their_order_in_process_and_in_workers() -> None:
+    jobs = [{"key": f"j{i}", "x": i} for i in range(4)]
+    console = Console(quiet=True)
+    serial = run_jobs(_square, jobs, 1, console, "serial")
+    parallel = run_jobs(_square, jobs, 2, console, "parallel")
+    assert [r["value"] for r in serial] == [0, 1, 4, 9]
+    assert parallel == serial
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ray") is not None, reason="Ray is installed")
+def test_ray_is_optional_and_asked_for_by_name() -> None:
+    with pytest.raises(ValueError, match=r"abocd\[ray\]"):
+        run_jobs(_square, [{"key": "a", "x": 1}], 1, Console(quiet=True), "ray", ray="local")
