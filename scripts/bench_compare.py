@@ -2,9 +2,13 @@
 
     python scripts/bench_compare.py                      # budget "full" on every ABoCD env
     python scripts/bench_compare.py --envs ABoCD-Tiles-v0 --timesteps 100000 --seeds 0,1,2
+    python scripts/bench_compare.py --ray auto             # the jobs as tasks on a Ray cluster
     python scripts/bench_compare.py --update-docs        # also rewrite the table in
                                                          # docs/comparison.md
 
+Within an environment the training runs (every variant and seed) and then the evaluations run
+in parallel worker processes (``--workers``, default one per core up to 4), or as Ray tasks on
+a cluster with ``--ray ADDRESS`` (``pip install 'abocd[ray]'``; Ray is imported only then).
 Each environment gets its own ``abocd compare`` run in ``OUT/<env id>/`` (cached, so an
 interrupted study resumes where it stopped). The combined Markdown table goes to
 ``OUT/table.md``; with ``--update-docs`` it replaces the block between the markers
@@ -50,7 +54,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int)
     p.add_argument("--synthesis-timeout", type=float)
     p.add_argument("--out", default="runs/bench", type=Path)
-    p.add_argument("--workers", type=int, help="processes per comparison (default: cores)")
+    p.add_argument("--workers", type=int,
+                   help="worker processes per comparison: seeds and variants train in parallel "
+                   "(default: one per core, at most 4)")
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="run the training and evaluation jobs as Ray tasks on this cluster "
+                   "('local': start Ray here); needs pip install 'abocd[ray]'")
+    p.add_argument("--policies", help="comma-separated PPO variants (default: the budget's; "
+                   "'+shaping' after a name trains it with distance shaping)")
     p.add_argument("--privileged", action="store_true", help="add the privileged PPO variant")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--update-docs", action="store_true")
@@ -58,8 +69,10 @@ def main(argv: list[str] | None = None) -> int:
 
     envs = args.envs.split(",") if args.envs else suite_envs()
     seeds = [int(s) for s in args.seeds.split(",")] if args.seeds else None
+    policies = args.policies.split(",") if args.policies else None
     budget = get_budget(args.budget, timesteps=args.timesteps, seeds=seeds,
-                        episodes=args.episodes, synthesis_timeout_s=args.synthesis_timeout)
+                        episodes=args.episodes, synthesis_timeout_s=args.synthesis_timeout,
+                        policies=policies)
     if args.privileged and "privileged" not in budget.policies:
         budget = get_budget(args.budget, timesteps=budget.timesteps, seeds=budget.seeds,
                             episodes=budget.episodes,
@@ -71,14 +84,15 @@ def main(argv: list[str] | None = None) -> int:
     for env_id in envs:
         out = args.out / env_id
         result = run_compare(env_id, out, budget, progress=not args.no_progress,
-                             workers=args.workers)
+                             workers=args.workers, ray=args.ray)
         s = result["settings"]
         notes = "".join(f"\n- {n}" for n in unavailable_notes(result))
         sections.append(
             f"#### {env_id}\n\nBudget `{result['budget']}`: {s['episodes']} evaluation "
             f"episodes (seeds {s['eval_seed']}..{s['eval_seed'] + s['episodes'] - 1}), "
-            f"satisfied = no violation and >= {s['k_cycles']} cycles; rates with a 95 % "
-            f"t-interval over {len(s['seeds'])} training seeds in brackets, "
+            f"satisfied = no violation and >= {s['k_cycles']} cycles; deterministic and "
+            f"sampled actions, with the 95 % Wilson interval pooled over all episodes of "
+            f"{len(s['seeds'])} training seed(s) in brackets and the range over seeds; "
             f"{s['timesteps']:,} PPO steps per seed.\n\n{markdown_table(result)}\n{notes}\n"
         )
         if result["plots"]:
