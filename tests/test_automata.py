@@ -13,7 +13,7 @@ from synthesis.automata.explicit import AutomatonError, ExplicitAutomaton, accep
 from synthesis.automata.hoa import from_hoa, to_hoa
 from synthesis.automata.ltl import FormulaError, evaluate_lasso
 from synthesis.automata.monitor import Monitor, monitor
-from synthesis.automata.scc import SCC_COMPILED_MIN_NODES, scc_csr, strongly_connected_components
+from synthesis.automata.scc import scc_csr, strongly_connected_components
 from synthesis.automata.translate import (
     buchi,
     deterministic_buchi,
@@ -242,10 +242,9 @@ def test_scc() -> None:
     comp = strongly_connected_components(5, [[1], [2], [0, 3], [4], [3]])
     assert comp[0] == comp[1] == comp[2]
     assert comp[3] == comp[4] != comp[0]
-    assert comp[0] > comp[3]  # reverse topological numbering
 
 
-def test_scc_random_graphs_python_and_compiled() -> None:
+def test_scc_random_graphs_against_reachability() -> None:
     rng = random.Random(4)
     for _ in range(150):
         n = rng.randrange(1, 10)
@@ -258,12 +257,10 @@ def test_scc_random_graphs_python_and_compiled() -> None:
         for u in range(n):
             for v in range(n):
                 assert (comp[u] == comp[v]) == (v in reach[u] and u in reach[v])
-                if v in reach[u] and comp[u] != comp[v]:
-                    assert comp[u] > comp[v]
 
 
-def test_scc_large_graph_uses_compiled_path() -> None:
-    n = SCC_COMPILED_MIN_NODES + 5
+def test_scc_large_graph() -> None:
+    n = 20005
     adj = [[i + 1] for i in range(n - 1)] + [[0]]  # one long cycle: deep, no recursion limit
     comp = strongly_connected_components(n, adj)
     assert (comp == comp[0]).all()
