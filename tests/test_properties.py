@@ -24,9 +24,13 @@ from synthesis.controller.file_format import (
 from synthesis.controller.load import stored_abstraction
 from synthesis.controller.mealy import MealyMachine
 
+# derandomized and without an example database: CI sees the same examples every run and
+# writes nothing into the tree (for a longer random search, raise max_examples and drop both)
 SETTINGS = settings(
     max_examples=60,
     deadline=None,
+    derandomize=True,
+    database=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
 )
 
