@@ -2,9 +2,11 @@
 
 A growth bound is a callable ``radius_post(r, x, u) -> r'`` on arrays with one row per
 (cell, input) pair; ``r`` is the cell radius (plus measurement error), ``x`` the cell centre before
-integration. Either the user gives one in closed form, or :func:`lipschitz_growth_bound` builds the
-general one SCOTS uses: ``r' = e^{L(u) tau} r + int_0^tau e^{L(u) s} w ds``, computed by
-integrating ``r_dot = L(u) r + w`` with the same RK4 as the post map.
+integration. Either the user gives one in closed form, or one is built from a Lipschitz matrix
+function ``L(u)``: ``r' = e^{L(u) tau} r + int_0^tau e^{L(u) s} w ds``, by
+:func:`lipschitz_growth_bound` as SCOTS does (integrating ``r_dot = L(u) r + w`` with RK4), or by
+:func:`validated_growth_bound` with the matrix exponential bounded from above (what
+:func:`synthesis.abstraction.problem_abstraction.abstract_problem` uses).
 """
 
 from __future__ import annotations
@@ -39,14 +41,11 @@ def lipschitz_growth_bound(
 
     def radius_post(r: Array, x: Array, u: Array) -> Array:
         r = np.array(r, dtype=float, copy=True)
-        L = np.array(lipschitz(np.asarray(u, dtype=float)), dtype=float, copy=True)
-        if L.ndim != 3 or L.shape[1:] != (r.shape[1], r.shape[1]) or L.shape[0] not in (1, len(r)):
+        L = _metzler(lipschitz, u, r.shape[1])
+        if L.shape[0] not in (1, len(r)):
             raise ValueError(
                 f"lipschitz(u) must return shape (N, {r.shape[1]}, {r.shape[1]}), got {L.shape}"
             )
-        n = r.shape[1]
-        off = ~np.eye(n, dtype=bool)
-        L[:, off] = np.abs(L[:, off])
 
         def f(z: Array) -> Array:
             return np.einsum("kij,kj->ki", L, z) + w_arr
