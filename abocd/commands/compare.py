@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from abocd.commands.options import add_quiet_argument
 from baselines.budgets import BUDGETS
 from baselines.harness import DEFAULT_K_CYCLES
 from baselines.ppo import POLICIES, TRUST_WARNING
@@ -74,8 +75,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="accepting visits an episode needs to be satisfied (default %(default)s)")
     p.add_argument("--env-kwargs", metavar="JSON", help="keyword arguments for gym.make")
     p.add_argument("--no-cache", action="store_true", help="recompute everything")
-    p.add_argument("--no-progress", "--quiet", dest="no_progress", action="store_true",
-                   help="no progress bars")
+    add_quiet_argument(p)
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--workers", type=int, metavar="N",
                    help="processes for training and evaluation (default: one per core, <= 4)")
@@ -110,7 +110,7 @@ def handler(args: argparse.Namespace) -> int:
             certified=not args.no_certified,
             controller_path=args.controller,
             use_cache=not args.no_cache,
-            progress=not args.no_progress,
+            progress=not args.quiet,
             plots=not args.no_plots,
             workers=args.workers,
         )

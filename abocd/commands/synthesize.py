@@ -20,6 +20,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from abocd.commands.options import add_quiet_argument
+
 EXIT_OK = 0
 EXIT_FAIL = 1
 EXIT_USAGE = 2
@@ -78,8 +80,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", required=True, metavar="FILE", help="controller file to write")
     p.add_argument("--report", metavar="REPORT.json", help="write the synthesis report here")
-    p.add_argument("--quiet", "--no-progress", dest="quiet", action="store_true",
-                   help="no progress display")
+    add_quiet_argument(p)
     p.set_defaults(func=main)
 
 

@@ -6,6 +6,7 @@ import argparse
 import json
 from typing import Any
 
+from abocd.commands.options import add_quiet_argument
 from baselines.harness import DEFAULT_K_CYCLES
 from baselines.ppo import POLICIES
 
@@ -46,8 +47,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--k-cycles", type=int, default=DEFAULT_K_CYCLES, metavar="K",
                    help="cycles a training episode needs to count as satisfied (logging only)")
     p.add_argument("--env-kwargs", metavar="JSON", help="keyword arguments for gym.make")
-    p.add_argument("--no-progress", "--quiet", dest="no_progress", action="store_true",
-                   help="no progress bar")
+    add_quiet_argument(p)
     p.add_argument("--no-cache", action="store_true", help="train even if --out has this run")
     p.set_defaults(func=handler)
 
@@ -63,7 +63,7 @@ def handler(args: argparse.Namespace) -> int:
             args.seed,
             args.out,
             env_kwargs=parse_env_kwargs(args.env_kwargs),
-            progress=not args.no_progress,
+            progress=not args.quiet,
             k_cycles=args.k_cycles,
             use_cache=not args.no_cache,
         )

@@ -14,6 +14,7 @@ import argparse
 import json
 from typing import Any
 
+from abocd.commands.options import add_quiet_argument
 from abocd.commands.synthesize import (
     EXIT_FAIL,
     EXIT_OK,
@@ -55,8 +56,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--json", action="store_true", help="print the verdict as JSON on stdout")
     add_limit_arguments(p)
-    p.add_argument("--quiet", "--no-progress", dest="quiet", action="store_true",
-                   help="no progress display")
+    add_quiet_argument(p)
     p.set_defaults(func=main)
 
 
