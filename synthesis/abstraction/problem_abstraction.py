@@ -322,6 +322,7 @@ def build_problem_abstraction(
         "integration": problem.integration,
         "eta": tuple(float(v) for v in grid.eta),
         "grid_cells": tuple(int(v) for v in grid.n),
+        "grid_periodic": tuple(int(d) for d in np.flatnonzero(grid.period_mask)),
         "n_transitions": abs_.n_transitions,
         "observation_boundary": observation_boundary,
         "ambiguous_cells": int((obs.sum(axis=1) > 1).sum()),

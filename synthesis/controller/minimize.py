@@ -17,47 +17,109 @@ the result is a machine that agrees with the input on every entry the input defi
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from synthesis.controller.mealy import MealyMachine
 
 __all__ = ["minimize_mealy", "reachable_part", "equivalent"]
 
 
+@njit(cache=True)
+def _bfs(nxt, initial):
+    n, m = nxt.shape
+    idx = np.full(n, -1, np.int64)
+    order = np.empty(n, np.int64)
+    order[0] = initial
+    idx[initial] = 0
+    k = 1
+    i = 0
+    while i < k:
+        z = order[i]
+        i += 1
+        for y in range(m):
+            z2 = nxt[z, y]
+            if z2 >= 0 and idx[z2] < 0:
+                idx[z2] = k
+                order[k] = z2
+                k += 1
+    return order[:k], idx
+
+
 def reachable_part(m: MealyMachine) -> MealyMachine:
     """The part of ``m`` reachable from its initial state (renumbered in BFS order)."""
     if m.n_states == 0:
         return m
-    order = [m.initial]
-    idx = {m.initial: 0}
-    i = 0
-    while i < len(order):
-        z = order[i]
-        i += 1
-        for z2 in m.next_state[z].tolist():
-            if z2 >= 0 and z2 not in idx:
-                idx[z2] = len(order)
-                order.append(z2)
-    old = np.asarray(order, np.int64)
-    remap = np.full(m.n_states, -1, np.int64)
-    remap[old] = np.arange(len(old))
+    old, remap = _bfs(np.ascontiguousarray(m.next_state, np.int64), int(m.initial))
+    if len(old) == m.n_states and m.initial == 0 and np.array_equal(old, np.arange(len(old))):
+        return m  # already reachable and in BFS order: no copy
     nxt = m.next_state[old]
     nxt = np.where(nxt >= 0, remap[np.maximum(nxt, 0)], -1)
     return MealyMachine(len(old), m.n_observations, 0, m.action[old], nxt)
 
 
+@njit(cache=True)
+def _refine(action, nxt, block):
+    """One Moore refinement step: new block ids by the signature ``(block, action row, block of
+    next-state row)``, hashed and then compared entry by entry (no hash collision can merge)."""
+    n, m = action.shape
+    h = np.empty(n, np.uint64)
+    for z in range(n):
+        v = np.uint64(14695981039346656037)
+        v = (v ^ np.uint64(block[z] + 1)) * np.uint64(1099511628211)
+        for y in range(m):
+            a = action[z, y]
+            b = block[nxt[z, y]] if nxt[z, y] >= 0 else -1
+            if a < 0 and b < 0:
+                continue
+            v = (v ^ np.uint64(y + 1)) * np.uint64(1099511628211)
+            v = (v ^ np.uint64(a + 2)) * np.uint64(1099511628211)
+            v = (v ^ np.uint64(b + 2)) * np.uint64(1099511628211)
+        h[z] = v
+    order = np.argsort(h, kind="mergesort")
+    new = np.full(n, -1, np.int64)
+    reps = np.empty(n, np.int64)
+    k = 0
+    i = 0
+    while i < n:
+        j = i
+        while j < n and h[order[j]] == h[order[i]]:
+            j += 1
+        r0 = k  # representatives of this hash run: reps[r0:k]
+        for t in range(i, j):
+            z = order[t]
+            found = -1
+            for r in range(r0, k):
+                w = reps[r]
+                same = block[w] == block[z]
+                y = 0
+                while same and y < m:
+                    bz = block[nxt[z, y]] if nxt[z, y] >= 0 else -1
+                    bw = block[nxt[w, y]] if nxt[w, y] >= 0 else -1
+                    same = action[z, y] == action[w, y] and bz == bw
+                    y += 1
+                if same:
+                    found = r
+                    break
+            if found < 0:
+                reps[k] = z
+                found = k
+                k += 1
+            new[z] = found
+        i = j
+    return new, k
+
+
 def _coarsest(m: MealyMachine) -> np.ndarray:
     """Block id per state of the coarsest equivalence (``-1`` entries are values)."""
     n = m.n_states
-    _, block = np.unique(m.action, axis=0, return_inverse=True)
-    block = block.reshape(-1).astype(np.int64)
-    n_blocks = int(block.max()) + 1 if n else 0
+    if n == 0:
+        return np.zeros(0, np.int64)
+    action = np.ascontiguousarray(m.action, np.int64)
+    nxt = np.ascontiguousarray(m.next_state, np.int64)
+    block = np.zeros(n, np.int64)
+    n_blocks = 1
     while True:
-        nb = np.where(m.next_state >= 0, block[np.maximum(m.next_state, 0)], -1)
-        sig = np.concatenate([block[:, None], m.action, nb], axis=1)
-        _, new = np.unique(sig, axis=0, return_inverse=True)
-        new = new.reshape(-1).astype(np.int64)
-        k = int(new.max()) + 1 if n else 0
-        block = new
+        block, k = _refine(action, nxt, block)
         if k == n_blocks:
             return block
         n_blocks = k

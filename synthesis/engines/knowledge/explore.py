@@ -10,6 +10,7 @@ import numpy as np
 
 from synthesis.controller.mealy import MealyMachine
 from synthesis.engines.knowledge.game import KnowledgeGame
+from synthesis.engines.knowledge.hull import HullGeometry
 from synthesis.engines.knowledge.product import KnowledgeProduct
 from synthesis.engines.knowledge.tables import TableAutomaton
 from synthesis.finite_system import FiniteSystem
@@ -47,7 +48,7 @@ def _explore(
             t_solve += time.perf_counter() - ts
             return False, None, info()
         reach = game.strategy_reach(choice_o)
-        todo = [p for p in reach if frontier[p]]
+        todo = reach[frontier[reach]].tolist()
         if not todo:
             # the optimistic strategy never leaves the explored part: it is a real win
             t_solve += time.perf_counter() - ts
@@ -64,27 +65,29 @@ def _explore(
             return None, None, info(stopped="max_positions")
         te = time.perf_counter()
         quota = max(len(todo), int(batch_fraction * game.n_positions), 16)
-        todo.sort(key=lambda p: len(game.K[p]))
-        heap = [(len(game.K[p]), i, p) for i, p in enumerate(todo)]
+        size = game.field("size")
+        todo.sort(key=lambda p: size[p])
+        heap = [(int(size[p]), i, p) for i, p in enumerate(todo)]
         heapq.heapify(heap)
         done = 0
         tick = len(heap)
         while heap and done < quota:
             _, _, p = heapq.heappop(heap)
-            if game.expanded[p] or game.dead[p]:
+            if not game.is_open(p):
                 continue
             game.expand(p)
             done += 1
-            if game.expanded[p]:
-                for c in game.greedy_children(p):
+            size = game.field("size")
+            if game.field("expanded")[p]:
+                for c in game.greedy_children(p).tolist():
                     tick += 1
-                    heapq.heappush(heap, (len(game.K[c]) + 1, tick, c))
+                    heapq.heappush(heap, (int(size[c]) + 1, tick, c))
         if done < quota and fill:
             # fill the batch with the smallest-|K| frontier positions that the optimistic
             # winning region reaches (nearest first among equals)
-            cand = game.good_frontier(win_o).tolist()
-            cand = [p for p in cand if not game.expanded[p] and not game.dead[p]]
-            cand.sort(key=lambda p: len(game.K[p]))
+            cand = [p for p in game.good_frontier(win_o).tolist() if game.is_open(p)]
+            size = game.field("size")
+            cand.sort(key=lambda p: size[p])
             for p in cand[: quota - done]:
                 game.expand(p)
                 done += 1
@@ -115,25 +118,33 @@ def run_knowledge_game(
     minimize: bool = True,
     fill: bool = False,
     pessimistic_every: int = 8,
+    hull: HullGeometry | None = None,
+    product: KnowledgeProduct | None = None,
+    heuristic: str = "size",
 ) -> tuple[bool | None, MealyMachine | None, dict[str, object]]:
     """Explore and solve the knowledge game of ``system`` and the universally read automaton
-    ``aut`` (Buchi: accepting transitions infinitely often on every run)."""
+    ``aut`` (Buchi: accepting transitions infinitely often on every run); with ``hull`` the
+    knowledge sets are replaced by their box hulls (:mod:`synthesis.engines.knowledge.hull`:
+    a win is real, a loss proves nothing)."""
     t0 = time.perf_counter()
-    product = KnowledgeProduct(system, aut)
+    if product is None:
+        product = KnowledgeProduct(system, aut)
     t_product = time.perf_counter() - t0
-    game = KnowledgeGame(product, frontier_weight=frontier_weight)
+    game = KnowledgeGame(product, frontier_weight=frontier_weight, hull=hull, heuristic=heuristic)
     verdict, choice, info = _explore(
         game, deadline, progress, max_positions, batch_fraction, fill, pessimistic_every
     )
     mealy = None
     report: dict[str, object] = {
         "realizable": verdict,
+        "knowledge": "hull" if hull is not None else "exact",
         "automaton_states": aut.n_states,
         "product_pairs": int(product.n * product.nq),
         "full_observation_winning_pairs": int(product.win_pair.sum()),
-        "positions_explored": int(sum(game.expanded)) - 1,
+        "positions_explored": int(game.field("expanded").sum()) - 1,
         "positions": game.n_positions - 1,
-        "knowledge_sets": len(game.distinct_k),
+        "knowledge_sets": game.store.distinct_knowledge(),
+        "position_store_mib": round(game.store.nbytes() / 2**20, 1),
         "max_knowledge": game.max_knowledge,
         "losing_knowledges": game.n_losing,
         "product_seconds": round(t_product, 4),
@@ -143,7 +154,8 @@ def run_knowledge_game(
         raw = game.mealy(choice)
         report["controller_states_raw"] = raw.n_states
         reach = game.strategy_reach(choice)
-        report["max_knowledge_strategy"] = max((len(game.K[p]) for p in reach if p), default=0)
+        size = game.field("size")
+        report["max_knowledge_strategy"] = int(size[reach[reach > 0]].max(initial=0))
         if minimize:
             from synthesis.controller.minimize import minimize_mealy
 

@@ -12,83 +12,12 @@ from numba import njit
 
 from synthesis.controller.mealy import MealyMachine
 from synthesis.engines.games.buchi import solve_buchi_game
+from synthesis.engines.knowledge.expand import successor_keys
+from synthesis.engines.knowledge.hull import HullGeometry
 from synthesis.engines.knowledge.product import KnowledgeProduct
+from synthesis.engines.knowledge.store import PositionStore
 
 INF = np.int64(1) << 60
-
-
-@njit(cache=True)
-def _expand(k_arr, o_arr, inputs, n_in, nq, ptr, codes, obs, mark, omark, srcmark):
-    """Successors of ``(K, O)`` under each input in ``inputs`` and each observation.
-
-    Returns ``(rec_u, rec_y, rec_start, data)``: record ``r`` is input ``rec_u[r]``,
-    observation ``rec_y[r]`` and the key ``data[rec_start[r]:rec_start[r+1]]`` =
-    ``[|K'|, K'..., O'...]`` (both sorted).
-    """
-    n_obs = obs.shape[1]
-    src = o_arr if len(o_arr) > 0 else k_arr
-    for e in src:
-        srcmark[e] = True
-    bound = 0
-    for u in inputs:
-        for e in k_arr:
-            bound += ptr[e * n_in + u + 1] - ptr[e * n_in + u]
-    kp = np.empty(bound + 1, np.int64)
-    op = np.empty(bound + 1, np.int64)
-    cap = (2 * bound + len(inputs)) * n_obs + 1
-    data = np.empty(cap, np.int32)
-    rec_u = np.empty(len(inputs) * n_obs, np.int64)
-    rec_y = np.empty(len(inputs) * n_obs, np.int64)
-    rec_start = np.empty(len(inputs) * n_obs + 1, np.int64)
-    n_rec = 0
-    w = 0
-    for u in inputs:
-        nk = 0
-        no = 0
-        for e in k_arr:
-            src_e = srcmark[e]
-            for j in range(ptr[e * n_in + u], ptr[e * n_in + u + 1]):
-                c = codes[j]
-                e2 = c >> 1
-                if not mark[e2]:
-                    mark[e2] = True
-                    kp[nk] = e2
-                    nk += 1
-                if src_e and (c & 1) == 0 and not omark[e2]:
-                    omark[e2] = True
-                    op[no] = e2
-                    no += 1
-        ks = np.sort(kp[:nk])
-        os_ = np.sort(op[:no])
-        for i in range(nk):
-            mark[kp[i]] = False
-        for i in range(no):
-            omark[op[i]] = False
-        for y in range(n_obs):
-            start = w
-            w += 1
-            cnt = 0
-            for i in range(nk):
-                if obs[ks[i] // nq, y]:
-                    data[w] = ks[i]
-                    w += 1
-                    cnt += 1
-            if cnt == 0:
-                w = start
-                continue
-            data[start] = cnt
-            for i in range(no):
-                if obs[os_[i] // nq, y]:
-                    data[w] = os_[i]
-                    w += 1
-            rec_u[n_rec] = u
-            rec_y[n_rec] = y
-            rec_start[n_rec] = start
-            n_rec += 1
-    rec_start[n_rec] = w
-    for e in src:
-        srcmark[e] = False
-    return rec_u[:n_rec], rec_y[:n_rec], rec_start[: n_rec + 1], data[:w]
 
 
 @njit(cache=True)
@@ -122,6 +51,83 @@ def _reach_good(n_pos, pos_ptr, pos_env, env_ptr, env_succ, win):
     return order[:n]
 
 
+@njit(cache=True)
+def _strategy_reach(n_pos, choice, env_ptr, env_succ):
+    """Positions reachable from the root under ``choice`` (BFS order)."""
+    seen = np.zeros(n_pos, np.bool_)
+    order = np.empty(n_pos, np.int64)
+    order[0] = 0
+    seen[0] = True
+    n = 1
+    i = 0
+    while i < n:
+        p = order[i]
+        i += 1
+        e = choice[p] if p else 0
+        if e < 0:
+            continue
+        for k in range(env_ptr[e], env_ptr[e + 1]):
+            s = env_succ[k]
+            if not seen[s]:
+                seen[s] = True
+                order[n] = s
+                n += 1
+    return order[:n]
+
+
+@njit(cache=True)
+def _greedy_children(first, count, env_ptr, env_succ, dead, expanded, size):
+    """Unexpanded successors of the environment node of a position whose successors have the
+    smallest largest knowledge (then the fewest unexpanded ones); none lead to a dead one."""
+    best = -1
+    best_a = np.int64(1) << 60
+    best_b = np.int64(1) << 60
+    for e in range(first, first + count):
+        ok = True
+        a = np.int64(0)
+        b = np.int64(0)
+        for k in range(env_ptr[e], env_ptr[e + 1]):
+            s = env_succ[k]
+            if dead[s]:
+                ok = False
+                break
+            a = max(a, size[s])
+            if not expanded[s]:
+                b += 1
+        if ok and (a < best_a or (a == best_a and b < best_b)):
+            best, best_a, best_b = e, a, b
+    if best < 0:
+        return np.zeros(0, np.int64)
+    out = np.empty(env_ptr[best + 1] - env_ptr[best], np.int64)
+    n = 0
+    for k in range(env_ptr[best], env_ptr[best + 1]):
+        s = env_succ[k]
+        if not expanded[s] and not dead[s]:
+            out[n] = s
+            n += 1
+    return out[:n]
+
+
+@njit(cache=True)
+def _key_stats(arena, start, lo, hi, distance):
+    """|K|, accepting (``O`` empty) and the distance bound of the positions ``lo .. hi - 1``."""
+    m = hi - lo
+    size = np.empty(m, np.int64)
+    acc = np.empty(m, np.int64)
+    togo = np.empty(m, np.int64)
+    for i in range(m):
+        a, b = start[lo + i], start[lo + i + 1]
+        nk = arena[a]
+        size[i] = nk
+        acc[i] = 1 if b == a + 1 + nk else 0
+        s, t = (a + 1 + nk, b) if b > a + 1 + nk else (a + 1, a + 1 + nk)
+        d = np.int64(0)
+        for j in range(s, t):
+            d = max(d, distance[arena[j]])
+        togo[i] = d
+    return size, acc, togo
+
+
 class _Grow:
     """A growable int64 array."""
 
@@ -129,20 +135,20 @@ class _Grow:
         self.a = np.empty(cap, np.int64)
         self.n = 0
 
-    def extend(self, values: Sequence[int] | np.ndarray) -> None:
-        k = len(values)
-        if self.n + k > len(self.a):
-            new = np.empty(max(2 * len(self.a), self.n + k), np.int64)
+    def _fit(self, n: int) -> None:
+        if n > len(self.a):
+            new = np.empty(max(2 * len(self.a), n), np.int64)
             new[: self.n] = self.a[: self.n]
             self.a = new
+
+    def extend(self, values: Sequence[int] | np.ndarray) -> None:
+        k = len(values)
+        self._fit(self.n + k)
         self.a[self.n : self.n + k] = values
         self.n += k
 
     def append(self, v: int) -> None:
-        if self.n == len(self.a):
-            new = np.empty(2 * len(self.a), np.int64)
-            new[: self.n] = self.a[: self.n]
-            self.a = new
+        self._fit(self.n + 1)
         self.a[self.n] = v
         self.n += 1
 
@@ -150,59 +156,76 @@ class _Grow:
         return self.a[: self.n]
 
 
+_FIELDS = ("expanded", "dead", "first", "count", "acc", "size", "rec", "togo")
+
+
 class KnowledgeGame:
     """The explored part of the knowledge-breakpoint game of a system and a DBA.
 
     Position 0 is a virtual root whose single environment node leads to the initial positions
     (one per first observation). Every other position is a knowledge ``K`` with its breakpoint
-    set ``O`` (sorted int arrays of pairs ``cell * |D| + q``).
+    set ``O`` (sorted pairs ``cell * |D| + q``), interned in a :class:`PositionStore`.
+    Environment node ``e`` is input ``env_input[e]``; its successors (one per observation that
+    some successor cell may emit) are ``env_succ[env_ptr[e]:env_ptr[e + 1]]`` with observations
+    ``env_obs[...]``; the nodes of position ``p`` are ``first[p] .. first[p] + count[p] - 1``.
     """
 
-    def __init__(self, product: KnowledgeProduct, *, frontier_weight: int = 64) -> None:
+    def __init__(
+        self,
+        product: KnowledgeProduct,
+        *,
+        frontier_weight: int = 64,
+        hull: HullGeometry | None = None,
+        heuristic: str = "size",
+    ) -> None:
+        if heuristic not in ("size", "distance"):
+            raise ValueError(f"unknown frontier heuristic {heuristic!r} (size, distance)")
         self.pr = product
+        self.hull = hull
+        self.heuristic = heuristic
         self.frontier_weight = frontier_weight
-        self.index: dict[bytes, int] = {}
-        self.K: list[np.ndarray] = [np.zeros(0, np.int32)]
-        self.O: list[np.ndarray] = [np.zeros(0, np.int32)]
-        self.expanded = [True]
-        self.dead = [False]
-        self.env_first = [0]
-        self.env_count = [1]
-        # numpy mirrors for the solver: expanded, dead, env_first, env_count, acc, |K|, recorded
-        self._np = {
-            k: _Grow() for k in ("expanded", "dead", "first", "count", "acc", "size", "rec")
-        }
-        for k, v in (("expanded", 1), ("dead", 0), ("first", 0), ("count", 1), ("acc", 0),
-                     ("size", 0), ("rec", 1)):
-            self._np[k].append(v)
+        self.store = PositionStore()
+        self._f = {k: _Grow() for k in _FIELDS}
+        for k, v in zip(_FIELDS, (1, 0, 0, 1, 0, 0, 1, 0), strict=True):
+            self._f[k].append(v)
         self.env_input = _Grow()
         self.env_ptr = _Grow()
         self.env_ptr.append(0)
         self.env_succ = _Grow()
         self.env_obs = _Grow()
         n_pairs = product.n * product.nq
-        self._mark = np.zeros(n_pairs, bool)
-        self._omark = np.zeros(n_pairs, bool)
-        self._srcmark = np.zeros(n_pairs, bool)
+        self._marks = tuple(np.zeros(n_pairs, bool) for _ in range(3))
+        self._hmark = np.zeros(n_pairs, bool)
+        self._ymark = np.zeros(product.obs.shape[1], bool)
+        self._hbuf = np.empty(n_pairs, np.int64)
+        self._obuf = np.empty(n_pairs, np.int64)
+        if hull is not None:
+            self._geo = (hull.coords, hull.box_strides, hull.box_shape, hull.snap, hull.offset,
+                         hull.group, hull.n_groups)
+        else:
+            z = np.zeros((product.n, 1), np.int64)
+            one = np.ones(1, np.int64)
+            self._geo = (z, one, one, 1, z[:, 0], z[:, 0], 1)
         self.losing_by_min: dict[int, list[frozenset[int]]] = {}
+        self._losing_min = np.zeros(n_pairs, bool)
         self.n_losing = 0
         self.max_knowledge = 0
-        self.distinct_k: set[bytes] = set()
         # root
         sysm = product.system
         nq, q0s = product.nq, np.asarray(product.dba.initial, np.int64)
         init = np.unique(np.asarray(sysm.initial, np.int64))
-        succ, obs = [], []
+        keys, obs = [], []
         for y in range(sysm.n_observations):
             cells = init[product.obs[init, y]]
             if len(cells) == 0:
                 continue
-            k_arr = np.sort((cells[:, None] * nq + q0s[None, :]).ravel()).astype(np.int32)
-            data = np.concatenate(([len(k_arr)], k_arr, k_arr)).astype(np.int32)
-            succ.append(self._intern(data))
+            k_arr = np.sort((cells[:, None] * nq + q0s[None, :]).ravel())
+            keys.append(np.concatenate(([len(k_arr)], k_arr, k_arr)))
             obs.append(y)
+        rec_start = np.concatenate(([0], np.cumsum([len(k) for k in keys])))
+        ids = self._intern(np.concatenate(keys).astype(np.int32), rec_start)
         self.env_input.append(-1)
-        self.env_succ.extend(succ)
+        self.env_succ.extend(ids)
         self.env_obs.extend(obs)
         self.env_ptr.append(self.env_succ.n)
 
@@ -210,45 +233,48 @@ class KnowledgeGame:
 
     @property
     def n_positions(self) -> int:
-        return len(self.K)
+        return self.store.n
 
-    def _intern(self, data: np.ndarray) -> int:
-        key = data.tobytes()
-        p = self.index.get(key)
-        if p is not None:
-            return p
-        p = len(self.K)
-        self.index[key] = p
-        nk = int(data[0])
-        k_arr = np.array(data[1 : 1 + nk])
-        self.K.append(k_arr)
-        self.O.append(np.array(data[1 + nk :]))
-        self.expanded.append(False)
-        self.dead.append(False)
-        self.env_first.append(0)
-        self.env_count.append(0)
-        for k, v in (("expanded", 0), ("dead", 0), ("first", 0), ("count", 0),
-                     ("acc", int(len(data) == 1 + nk)), ("size", nk), ("rec", 0)):
-            self._np[k].append(v)
-        self.max_knowledge = max(self.max_knowledge, nk)
-        self.distinct_k.add(k_arr.tobytes())
-        return p
+    def field(self, name: str) -> np.ndarray:
+        """Per-position array ``name`` (one of expanded, dead, first, count, acc, size, ...)."""
+        return self._f[name].view()
+
+    def knowledge(self, p: int) -> np.ndarray:
+        return self.store.knowledge(p)
+
+    def is_open(self, p: int) -> bool:
+        """Neither expanded nor dead."""
+        return not (self._f["expanded"].a[p] or self._f["dead"].a[p])
+
+    def _intern(self, data: np.ndarray, rec_start: np.ndarray) -> np.ndarray:
+        lo = self.store.n
+        ids = self.store.intern(data, rec_start)
+        hi = self.store.n
+        if hi > lo:
+            size, acc, togo = _key_stats(
+                self.store.arena, self.store.start, lo, hi, self.pr.distance
+            )
+            zeros = np.zeros(hi - lo, np.int64)
+            for k, v in (("expanded", zeros), ("dead", zeros), ("first", zeros),
+                         ("count", zeros), ("acc", acc), ("size", size), ("rec", zeros),
+                         ("togo", togo)):
+                self._f[k].extend(v)
+            self.max_knowledge = max(self.max_knowledge, int(size.max()))
+        return ids
 
     def subsumed(self, k_arr: np.ndarray) -> bool:
         """Does ``K`` contain a knowledge proved losing (or a pair losing with full view)?"""
         if not self.pr.win_pair[k_arr].all():
             return True
-        if not self.losing_by_min:
+        if not self._losing_min[k_arr].any():
             return False
         ks = None
-        for e in k_arr.tolist():
-            cands = self.losing_by_min.get(e)
-            if cands:
-                if ks is None:
-                    ks = frozenset(k_arr.tolist())
-                for c in cands:
-                    if c <= ks:
-                        return True
+        for e in k_arr[self._losing_min[k_arr]].tolist():
+            if ks is None:
+                ks = frozenset(k_arr.tolist())
+            for c in self.losing_by_min[e]:
+                if c <= ks:
+                    return True
         return False
 
     def add_losing(self, k_arr: np.ndarray) -> None:
@@ -256,77 +282,76 @@ class KnowledgeGame:
             return
         s = frozenset(k_arr.tolist())
         self.losing_by_min.setdefault(min(s), []).append(s)
+        self._losing_min[min(s)] = True
         self.n_losing += 1
 
     def expand(self, p: int) -> None:
         """Create the environment nodes of position ``p`` (or mark it dead)."""
-        if self.expanded[p] or self.dead[p]:
+        if not self.is_open(p):
             return
-        k_arr = self.K[p]
+        f = self._f
+        k_arr = self.store.knowledge(p).astype(np.int64)
         if self.subsumed(k_arr):
-            self.dead[p] = True
-            self._np["dead"].a[p] = 1
+            f["dead"].a[p] = 1
             return
-        self.expanded[p] = True
-        self._np["expanded"].a[p] = 1
+        f["expanded"].a[p] = 1
         pr = self.pr
         allowed = np.flatnonzero(pr.safe[k_arr].all(axis=0))
-        self.env_first[p] = self.env_input.n
-        self.env_count[p] = len(allowed)
-        self._np["first"].a[p] = self.env_input.n
-        self._np["count"].a[p] = len(allowed)
+        f["first"].a[p] = self.env_input.n
+        f["count"].a[p] = len(allowed)
         if len(allowed) == 0:
             return
-        rec_u, rec_y, rec_start, data = _expand(
-            k_arr.astype(np.int64),
-            self.O[p].astype(np.int64),
+        rec_u, rec_y, rec_start, data = successor_keys(
+            k_arr,
+            self.store.breakpoint(p).astype(np.int64),
             allowed.astype(np.int64),
             pr.n_in,
             pr.nq,
             pr.ptr,
             pr.codes,
             pr.obs,
-            self._mark,
-            self._omark,
-            self._srcmark,
+            pr.obs_ptr,
+            pr.obs_idx,
+            self._ymark,
+            *self._marks,
+            self.hull is not None,
+            *self._geo,
+            pr.win_pair,
+            self._hmark,
+            self._hbuf,
+            self._obuf,
         )
-        r = 0
-        n_rec = len(rec_u)
-        starts = rec_start.tolist()
-        us = rec_u.tolist()
-        ys = rec_y.tolist()
-        for u in allowed.tolist():
-            self.env_input.append(u)
-            while r < n_rec and us[r] == u:
-                s = self._intern(data[starts[r] : starts[r + 1]])
-                self.env_succ.append(s)
-                self.env_obs.append(ys[r])
-                r += 1
-            self.env_ptr.append(self.env_succ.n)
+        ids = self._intern(data, rec_start)
+        ends = np.searchsorted(rec_u, allowed, side="right")
+        self.env_input.extend(allowed)
+        self.env_ptr.extend(self.env_succ.n + ends)
+        self.env_succ.extend(ids)
+        self.env_obs.extend(rec_y)
 
     # -- solving ------------------------------------------------------------------------------
 
     def arrays(self):
-        first = self._np["first"].view()
-        expanded = self._np["expanded"].view().astype(bool)
-        count = np.where(expanded, self._np["count"].view(), 0)
+        f = self._f
+        first = f["first"].view()
+        expanded = f["expanded"].view().astype(bool)
+        count = np.where(expanded, f["count"].view(), 0)
         pos_ptr = np.concatenate(([0], np.cumsum(count)))
         total = int(pos_ptr[-1])
         pos_env = np.repeat(first - pos_ptr[:-1], count) + np.arange(total)
-        acc = self._np["acc"].view().astype(bool)
+        acc = f["acc"].view().astype(bool)
         acc[0] = False
-        dead = self._np["dead"].view().astype(bool)
+        dead = f["dead"].view().astype(bool)
         frontier = ~expanded & ~dead
         return pos_ptr, pos_env, acc, dead, frontier
 
     def record_losing(self, win: np.ndarray, frontier: np.ndarray) -> None:
         """Add the knowledges of newly proved losing positions to the antichain."""
-        rec = self._np["rec"].view()
-        dead = self._np["dead"].view().astype(bool)
+        rec = self._f["rec"].view()
+        dead = self._f["dead"].view().astype(bool)
         new = np.flatnonzero(~win & ~frontier & ~dead & (rec == 0))
         rec[new] = 1
         for p in new.tolist():
-            self.add_losing(self.K[p])
+            self.add_losing(self.store.knowledge(p).astype(np.int64))
 
     def good_frontier(self, win: np.ndarray) -> np.ndarray:
         """Frontier positions reachable from the root inside the optimistic winning region."""
@@ -339,8 +364,14 @@ class KnowledgeGame:
     def solve(self, optimistic: bool):
         pos_ptr, pos_env, acc, dead, frontier = self.arrays()
         n = len(acc)
+        size = self._f["size"].view()
         if optimistic:
-            fcost = self.frontier_weight * self._np["size"].view()
+            if self.heuristic == "distance":
+                # admissible: a run needs at least its full-observation distance to accept;
+                # ties broken towards small knowledge
+                fcost = self._f["togo"].view() + size // self.frontier_weight
+            else:
+                fcost = self.frontier_weight * size
             fw, fl = frontier, dead
         else:
             fcost = np.zeros(n, np.int64)
@@ -350,69 +381,63 @@ class KnowledgeGame:
         )
         return win, choice, cost, frontier
 
-    def strategy_reach(self, choice: np.ndarray) -> list[int]:
+    def strategy_reach(self, choice: np.ndarray) -> np.ndarray:
         """Positions reachable from the root under ``choice`` (BFS order)."""
-        seen = {0}
-        order = [0]
-        i = 0
-        eptr = self.env_ptr.a
-        esucc = self.env_succ.a
-        while i < len(order):
-            p = order[i]
-            i += 1
-            e = int(choice[p]) if p else 0
-            if e < 0:
-                continue
-            for s in esucc[eptr[e] : eptr[e + 1]].tolist():
-                if s not in seen:
-                    seen.add(s)
-                    order.append(s)
-        return order
+        return _strategy_reach(
+            self.n_positions, np.asarray(choice, np.int64), self.env_ptr.view(),
+            self.env_succ.view(),
+        )
 
-    def greedy_children(self, p: int) -> list[int]:
-        """Frontier successors of the input of ``p`` whose successors have the smallest |K|."""
-        best, best_key = None, None
-        eptr, esucc = self.env_ptr.a, self.env_succ.a
-        for e in range(self.env_first[p], self.env_first[p] + self.env_count[p]):
-            succ = esucc[eptr[e] : eptr[e + 1]].tolist()
-            if any(self.dead[s] for s in succ):
-                continue
-            key = (max(len(self.K[s]) for s in succ), sum(not self.expanded[s] for s in succ))
-            if best_key is None or key < best_key:
-                best, best_key = succ, key
-        if best is None:
-            return []
-        return [s for s in best if not self.expanded[s] and not self.dead[s]]
+    def greedy_children(self, p: int) -> np.ndarray:
+        """Open successors of the input of ``p`` whose successors have the smallest |K|."""
+        f = self._f
+        return _greedy_children(
+            int(f["first"].a[p]), int(f["count"].a[p]), self.env_ptr.view(),
+            self.env_succ.view(), f["dead"].view(), f["expanded"].view(), f["size"].view(),
+        )
 
     # -- controller ---------------------------------------------------------------------------
 
     def mealy(self, choice: np.ndarray) -> MealyMachine:
         """The Mealy machine of a winning strategy; memory = the environment node reached."""
         n_obs = self.pr.system.n_observations
-        eptr, esucc, eobs = self.env_ptr.a, self.env_succ.a, self.env_obs.a
-        einp = self.env_input.a
-        zid = {0: 0}
-        order = [0]
-        rows_a: list[np.ndarray] = []
-        rows_n: list[np.ndarray] = []
-        i = 0
-        while i < len(order):
-            e = order[i]
-            i += 1
-            ra = np.full(n_obs, -1, np.int64)
-            rn = np.full(n_obs, -1, np.int64)
-            for j in range(eptr[e], eptr[e + 1]):
-                s, y = int(esucc[j]), int(eobs[j])
-                e2 = int(choice[s])
-                if e2 < 0:
-                    raise RuntimeError(f"strategy undefined at reachable position {s}")
-                z2 = zid.get(e2)
-                if z2 is None:
-                    z2 = len(order)
-                    zid[e2] = z2
-                    order.append(e2)
-                ra[y] = einp[e2]
-                rn[y] = z2
-            rows_a.append(ra)
-            rows_n.append(rn)
-        return MealyMachine(len(order), n_obs, 0, np.array(rows_a), np.array(rows_n))
+        action, nxt, bad = _mealy_tables(
+            np.asarray(choice, np.int64), self.env_ptr.view(), self.env_succ.view(),
+            self.env_obs.view(), self.env_input.view(), n_obs,
+        )
+        if bad >= 0:
+            raise RuntimeError(f"strategy undefined at reachable position {bad}")
+        return MealyMachine(len(action), n_obs, 0, action, nxt)
+
+
+@njit(cache=True)
+def _mealy_tables(choice, env_ptr, env_succ, env_obs, env_input, n_obs):
+    """Memory states = environment nodes reached under ``choice`` from the root's (BFS order)."""
+    n_env = len(env_ptr) - 1
+    zid = np.full(n_env, -1, np.int64)
+    order = np.empty(n_env, np.int64)
+    zid[0] = 0
+    order[0] = 0
+    n = 1
+    i = 0
+    while i < n:
+        e = order[i]
+        i += 1
+        for j in range(env_ptr[e], env_ptr[e + 1]):
+            e2 = choice[env_succ[j]]
+            if e2 < 0:
+                return np.zeros((0, n_obs), np.int64), np.zeros((0, n_obs), np.int64), env_succ[j]
+            if zid[e2] < 0:
+                zid[e2] = n
+                order[n] = e2
+                n += 1
+    action = np.full((n, n_obs), -1, np.int64)
+    nxt = np.full((n, n_obs), -1, np.int64)
+    for z in range(n):
+        e = order[z]
+        for j in range(env_ptr[e], env_ptr[e + 1]):
+            e2 = choice[env_succ[j]]
+            y = env_obs[j]
+            action[z, y] = env_input[e2]
+            nxt[z, y] = zid[e2]
+    return action, nxt, -1

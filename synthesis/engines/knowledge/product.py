@@ -118,11 +118,20 @@ class KnowledgeProduct:
             dba.tacc,
         )
         self.obs = np.ascontiguousarray(system.observations, dtype=bool)
-        self.win_pair = self._full_observation()
+        # H^ as CSR: the observations cell x may emit are obs_idx[obs_ptr[x]:obs_ptr[x + 1]]
+        rows, cols = np.nonzero(self.obs)
+        self.obs_ptr = np.concatenate(([0], np.cumsum(np.bincount(rows, minlength=n)))).astype(
+            np.int64
+        )
+        self.obs_idx = cols.astype(np.int64)
+        self.win_pair, self.distance = self._full_observation()
         self.safe = _safe_inputs(n * nq, m, self.ptr, self.codes, self.win_pair)
 
-    def _full_observation(self) -> np.ndarray:
-        """Pairs winning the perfect-information game (positions ``2 * pair + accepting``)."""
+    def _full_observation(self) -> tuple[np.ndarray, np.ndarray]:
+        """Pairs winning the perfect-information game (positions ``2 * pair + accepting``), and
+        per pair the worst-case number of steps to the next accepting transition under the
+        optimal full-observation strategy (a lower bound for every partially observed
+        controller; large for losing pairs)."""
         n_pairs, m = self.n * self.nq, self.n_in
         counts = np.diff(self.ptr)
         nonempty = counts > 0
@@ -135,5 +144,7 @@ class KnowledgeProduct:
         total = int(pos_ptr[-1])
         pos_env = np.repeat(pos_first - pos_ptr[:-1], pos_counts) + np.arange(total)
         acc = (np.arange(2 * n_pairs) & 1) == 1
-        win, _, _ = solve_buchi_game(pos_ptr, pos_env, env_ptr, self.codes, acc)
-        return win[0::2] & win[1::2]
+        win, _, cost = solve_buchi_game(pos_ptr, pos_env, env_ptr, self.codes, acc)
+        win_pair = win[0::2] & win[1::2]
+        dist = np.where(win_pair, np.minimum(cost[0::2], 1 << 20), 1 << 20).astype(np.int64)
+        return win_pair, dist

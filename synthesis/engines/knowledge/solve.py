@@ -2,13 +2,32 @@
 
 from __future__ import annotations
 
+import sys
 import time
 
 from synthesis.engines.knowledge.explore import run_knowledge_game
+from synthesis.engines.knowledge.hull import HullGeometry
+from synthesis.engines.knowledge.product import KnowledgeProduct
 from synthesis.engines.knowledge.tables import dba_tables
 from synthesis.engines.result import SynthesisResult
 from synthesis.finite_system import FiniteSystem
 from synthesis.resources import peak_rss_mib
+
+
+def _auto_settings(system: FiniteSystem, knowledge: str, heuristic: str,
+                   batch_fraction: float | None) -> tuple[str, str, float]:
+    """Resolve ``"auto"``: box hulls, the distance heuristic and strategy-only expansion on a grid
+    abstraction with few observations (a colour sensor, where exact knowledge comes in very many
+    shapes); exact knowledge, the size heuristic and speculative batches otherwise (a position
+    sensor: small knowledge, many observations)."""
+    colour_like = system.n_observations <= 64 and HullGeometry.of(system) is not None
+    if knowledge == "auto":
+        knowledge = "hull" if colour_like else "exact"
+    if heuristic == "auto":
+        heuristic = "distance" if knowledge == "hull" else "size"
+    if batch_fraction is None:
+        batch_fraction = 0.0 if heuristic == "distance" else 0.25
+    return knowledge, heuristic, batch_fraction
 
 
 def solve(
@@ -18,8 +37,10 @@ def solve(
     timeout: float | None = None,
     progress: bool = False,
     max_positions: int | None = None,
-    frontier_weight: int = 64,
-    batch_fraction: float = 0.25,
+    knowledge: str = "auto",
+    heuristic: str = "auto",
+    frontier_weight: int | None = None,
+    batch_fraction: float | None = None,
     minimize: bool = True,
     fill: bool = False,
     pessimistic_every: int = 8,
@@ -27,17 +48,26 @@ def solve(
 ) -> SynthesisResult:
     """Synthesize an output-feedback controller with the knowledge-breakpoint game.
 
-    Options: ``max_positions`` (stop undecided beyond this many positions), ``frontier_weight``
-    (cost per pair of an unexplored position in the search heuristic), ``batch_fraction``
-    (positions expanded per round, as a fraction of those explored), ``minimize``. Tasks with no
-    deterministic Buchi automaton are passed to :mod:`synthesis.engines.knowledge.counting` with the
-    remaining options.
+    Options: ``knowledge`` (``"exact"``, ``"hull"``: box hulls of the knowledge sets, a sound
+    over-approximation, :mod:`synthesis.engines.knowledge.hull`; ``"auto"``), ``heuristic``
+    (the cost of an unexplored position in the search: ``"size"``, ``frontier_weight`` per
+    pair, or ``"distance"``, the largest full-observation distance to acceptance plus
+    ``|K| // frontier_weight``; ``"auto"``), ``max_positions`` (stop undecided beyond this many
+    positions), ``batch_fraction`` (extra positions expanded per round, as a fraction of those
+    explored), ``minimize``. A hull game that is lost proves nothing, so the exact game is
+    then played with the remaining time: the verdict "unrealizable" only ever comes from exact
+    knowledge. Tasks with no deterministic Buchi automaton are passed to
+    :mod:`synthesis.engines.knowledge.counting` with the remaining options.
     """
     from synthesis.automata.ltl import parse_formula
 
     t0 = time.perf_counter()
     system.validate()
     parse_formula(formula, system.propositions)
+    for name, value, known in (("knowledge", knowledge, ("auto", "exact", "hull")),
+                               ("heuristic", heuristic, ("auto", "size", "distance"))):
+        if value not in known:
+            raise ValueError(f"unknown {name} option {value!r}; known: {', '.join(known)}")
     dba = dba_tables(formula, system.propositions)
     if dba is None:
         from synthesis.engines.knowledge.counting import solve as solve_counting
@@ -50,19 +80,48 @@ def solve(
         )
         return res
     deadline = None if timeout is None else t0 + timeout
-    verdict, mealy, report = run_knowledge_game(
-        system,
-        dba,
-        deadline=deadline,
-        progress=progress,
-        max_positions=max_positions,
-        frontier_weight=frontier_weight,
-        batch_fraction=batch_fraction,
-        minimize=minimize,
-        fill=fill,
-        pessimistic_every=pessimistic_every,
+    knowledge, heuristic, batch_fraction = _auto_settings(
+        system, knowledge, heuristic, batch_fraction
     )
-    report = {"engine": "knowledge", "route": "breakpoint", **report}
+    if frontier_weight is None:
+        frontier_weight = 1 if heuristic == "distance" else 64
+    geometry = HullGeometry.of(system) if knowledge == "hull" else None
+    if knowledge == "hull" and geometry is None:
+        raise ValueError("knowledge='hull' needs a grid abstraction (meta['grid_cells'])")
+    attempts: list[dict[str, object]] = []
+    t_product = time.perf_counter()
+    product = KnowledgeProduct(system, dba)
+    t_product = time.perf_counter() - t_product
+    while True:
+        verdict, mealy, report = run_knowledge_game(
+            system,
+            dba,
+            deadline=deadline,
+            progress=progress,
+            max_positions=max_positions,
+            frontier_weight=frontier_weight,
+            batch_fraction=batch_fraction,
+            minimize=minimize,
+            fill=fill,
+            pessimistic_every=pessimistic_every,
+            hull=geometry,
+            heuristic=heuristic,
+            product=product,
+        )
+        attempts.append({k: report.get(k) for k in ("knowledge", "realizable", "positions",
+                                                      "stopped")})
+        if geometry is None or verdict is not False:
+            break
+        # the hull game is lost: that proves nothing, play the exact game
+        if progress:
+            print("[knowledge] the hull game is lost (inconclusive): exact knowledge next",
+                  file=sys.stderr)
+        geometry = None
+    report["product_seconds"] = round(t_product, 4)
+    if len(attempts) > 1:
+        report["attempts"] = attempts
+    report = {"engine": "knowledge", "route": "breakpoint", "heuristic": heuristic,
+              "batch_fraction": batch_fraction, **report}
     report["seconds"] = round(time.perf_counter() - t0, 4)
     report["peak_rss_mib"] = round(peak_rss_mib(), 1)
     return SynthesisResult(verdict, mealy, report)
