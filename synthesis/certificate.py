@@ -11,12 +11,18 @@ Word semantics: the letter of step ``k`` is a valuation of ``x_k``, the system's
 controller reads the observation ``y_k`` (``y_k in H(x_k)``), applies ``u_k = action[z_k, y_k]``
 and moves to ``z_{k+1} = next_state[z_k, y_k]``; the system moves to some ``x_{k+1}`` in
 ``F(x_k, u_k)``. A state may produce every valuation between its ``must`` and ``may`` sets.
+
+The controller is checked in the form it is given: a dense :class:`MealyMachine` by indexing
+its tables, a compact stored form (a sparse table or decision trees, as a controller file
+holds it) through its own vectorised ``lookup(z, y)``, so that the certificate speaks about
+exactly the object that is stored and run, not about a table converted back from it.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 import spot
@@ -25,7 +31,27 @@ from spot import buddy
 from synthesis.controller.mealy import MealyMachine
 from synthesis.finite_system import FiniteSystem
 
-__all__ = ["Certificate", "certify"]
+__all__ = ["Certificate", "Controller", "certify"]
+
+
+class Controller(Protocol):
+    """A compact controller: sizes, initial memory state and a vectorised lookup returning
+    ``(action, next_state)`` arrays, ``-1`` where it is undefined."""
+
+    n_states: int
+    n_observations: int
+    initial: int
+
+    def lookup(self, z: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+def _lookup(
+    controller: MealyMachine | Controller, z: np.ndarray, y: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    if isinstance(controller, MealyMachine):
+        return controller.action[z, y], controller.next_state[z, y]
+    u, z2 = controller.lookup(z, y)
+    return np.asarray(u, dtype=np.int64).reshape(-1), np.asarray(z2, dtype=np.int64).reshape(-1)
 
 MAX_LISTED_BLOCKED = 50
 """At most this many blocked closed-loop entries are listed (``blocked_total`` counts all)."""
@@ -88,7 +114,7 @@ def _parse(formula: str | spot.formula) -> spot.formula:
 
 
 def _explore(
-    system: FiniteSystem, mealy: MealyMachine
+    system: FiniteSystem, mealy: MealyMachine | Controller
 ) -> tuple[
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[dict[str, object]], int
 ]:
@@ -102,8 +128,6 @@ def _explore(
     obs = np.asarray(system.observations, dtype=bool)
     ptr = np.asarray(system.succ_ptr, dtype=np.int64)
     idx = np.asarray(system.succ_idx, dtype=np.int64)
-    act = mealy.action
-    nxt = mealy.next_state
 
     start = np.unique(np.asarray(system.initial, dtype=np.int64)) * n_z + mealy.initial
     seen = np.zeros(system.n_states * n_z, dtype=bool)
@@ -123,20 +147,22 @@ def _explore(
         src = frontier[rows]
         x = xs[rows]
         z = zs[rows]
-        u = act[z, ys]
-        z2 = nxt[z, ys]
+        u, z2 = _lookup(mealy, z, ys)
         undefined = u < 0
-        bad_input = ~undefined & (u >= n_u)
-        safe_u = np.where(undefined | bad_input, 0, u)
+        bad_memory = ~undefined & ((z2 < 0) | (z2 >= n_z))
+        bad_input = ~undefined & ~bad_memory & (u >= n_u)
+        safe_u = np.where(undefined | bad_input | bad_memory, 0, u)
         pair = x * n_u + safe_u
         count = ptr[pair + 1] - ptr[pair]
-        disabled = ~undefined & ~bad_input & (count == 0)
-        bad = undefined | bad_input | disabled
+        disabled = ~undefined & ~bad_input & ~bad_memory & (count == 0)
+        bad = undefined | bad_input | bad_memory | disabled
         if bad.any():
             blocked_total += int(bad.sum())
             for k in np.flatnonzero(bad)[: max(0, MAX_LISTED_BLOCKED - len(blocked))]:
                 if undefined[k]:
                     why = "controller undefined at this observation"
+                elif bad_memory[k]:
+                    why = f"next memory state {int(z2[k])} does not exist ({n_z} states)"
                 elif bad_input[k]:
                     why = f"input {int(u[k])} does not exist (system has {n_u} inputs)"
                 else:
@@ -190,10 +216,13 @@ def _explore(
 
 def certify(
     system: FiniteSystem,
-    mealy: MealyMachine,
+    mealy: MealyMachine | Controller,
     formula: str | spot.formula,
 ) -> Certificate:
     """Check that ``mealy`` controls ``system`` so that every closed-loop run satisfies ``formula``.
+
+    ``mealy`` is a dense :class:`MealyMachine` or a compact :class:`Controller` (evaluated
+    through its own ``lookup``).
 
     Returns a :class:`Certificate`; ``ValueError`` only for a formula that does not parse or
     names a proposition the system does not interpret.

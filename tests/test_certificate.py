@@ -273,6 +273,6 @@ def test_certificate_shares_no_code_with_the_engines():
             imported |= {a.name for a in node.names}
         elif isinstance(node, ast.ImportFrom):
             imported.add(node.module)
-    allowed = {"__future__", "time", "dataclasses", "numpy", "spot"}
+    allowed = {"__future__", "time", "dataclasses", "typing", "numpy", "spot"}
     allowed |= {"synthesis.finite_system", "synthesis.controller.mealy"}
     assert imported <= allowed, imported - allowed

@@ -16,6 +16,7 @@ from synthesis.certificate import certify
 from synthesis.controller.file_format import document_checksum, load_controller
 from synthesis.controller.load import load_refined_controller
 from synthesis.controller.mealy import MealyMachine
+from synthesis.controller.stored import controller_to_doc
 
 ENV = "ABoCD-PointTiles-v0"
 # the knowledge engine solves this task in about a second (the SAT engine needs more states)
@@ -57,8 +58,7 @@ def test_verify_accepts_the_written_controller(synthesized, capsys):
 
 def _rewrite(src: Path, dst: Path, mealy: MealyMachine, *, fix_checksum: bool) -> None:
     doc = json.loads(src.read_text())
-    doc["mealy"]["action"] = mealy.action.tolist()
-    doc["mealy"]["next_state"] = mealy.next_state.tolist()
+    doc["mealy"] = controller_to_doc(mealy)  # the edited model as a dense table
     if fix_checksum:
         doc["checksum"] = document_checksum(doc)
     dst.write_text(json.dumps(doc))

@@ -27,7 +27,10 @@ def mealy() -> MealyMachine:
 
 
 def save(path, **kw):
+    """A dense-encoded file (the tests below edit its tables; the compact encodings have their
+    own tests in test_controller_compact.py)."""
     args = dict(
+        encoding="dense",
         problem_info={"env_id": "X-v0", "layout": None, "eta": (0.1, 0.2)},
         system_digest=DIGEST,
         formula=FORMULA,

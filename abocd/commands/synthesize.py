@@ -79,6 +79,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("--out", required=True, metavar="FILE", help="controller file to write")
+    p.add_argument(
+        "--encoding",
+        choices=("sparse", "tree", "dense"),
+        default="sparse",
+        help=(
+            "how the file stores the controller: 'sparse' (the defined entries only; default), "
+            "'tree' (exact decision trees over the observation coordinates, undefined entries "
+            "as don't-cares) or 'dense' (the full table); the certificate checks the stored form"
+        ),
+    )
     p.add_argument("--report", metavar="REPORT.json", help="write the synthesis report here")
     add_quiet_argument(p)
     p.set_defaults(func=main)
@@ -273,6 +283,19 @@ def abstract(
     return abstract_problem(problem, progress=progress, max_bytes=max_bytes, **(options or {}))
 
 
+def observation_shape(problem: Any, n_observations: int) -> list[int]:
+    """The observation ids as coordinates: the measurement grid's cell counts (dimension 0
+    fastest) for a noisy-position sensor, else ``[n_observations]``."""
+    from synthesis.abstraction.maps import measurement_grid
+    from synthesis.problem import NoisyPositionSensor
+
+    if isinstance(problem.sensor, NoisyPositionSensor):
+        shape = [int(v) for v in measurement_grid(problem.sensor).n]
+        if math.prod(shape) == n_observations:
+            return shape
+    return [int(n_observations)]
+
+
 def abstraction_summary(system: Any, seconds: float) -> dict[str, Any]:
     meta = dict(getattr(system, "meta", {}) or {})
     out: dict[str, Any] = {
@@ -294,7 +317,7 @@ def abstraction_summary(system: Any, seconds: float) -> dict[str, Any]:
 def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
     """The pipeline; returns ``(exit code, report)``. Raises :class:`InputError` on bad input."""
     from synthesis.certificate import certify
-    from synthesis.controller.file_format import save_controller, write_json_atomic
+    from synthesis.controller.file_format import save_controller, stored_form, write_json_atomic
     from synthesis.engines.registry import DEFAULT_ENGINE, ENGINES, synthesize
     from synthesis.limits import set_stage
 
@@ -377,9 +400,16 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
             f"  realizable: controller with {result.mealy.n_states} memory states "
             f"({report['synthesis_seconds']:.2f} s)"
         )
-        con.print("[bold]certificate[/] (closed loop x Spot emptiness) ...")
+        obs_shape = observation_shape(problem, system.n_observations)
+        if args.encoding == "tree":
+            con.print(f"[bold]decision trees[/] over observation coordinates {obs_shape} ...")
+            set_stage("controller encoding (decision trees)")
+        stored = stored_form(result.mealy, args.encoding, observation_shape=obs_shape)
+        report["controller_encoding"] = args.encoding
+        con.print(f"[bold]certificate[/] of the {args.encoding} controller (closed loop x Spot "
+                  "emptiness) ...")  # fmt: skip
         set_stage("certificate")
-        cert = certify(system, result.mealy, problem.formula)
+        cert = certify(system, stored, problem.formula)
         summary = cert.summary()
         summary["blocked"] = summary["blocked"][:10]
         report["certificate"] = summary
@@ -398,11 +428,12 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
                 "n_observations": int(system.n_observations),
                 "n_inputs": int(system.n_inputs),
                 "input_names": list(problem.input_names),
+                "observation_shape": obs_shape,
             }
             report["controller_file"] = str(out)
             save_controller(
                 out,
-                result.mealy,
+                stored,
                 problem_info=problem_info,
                 system_digest=digest,
                 formula=problem.formula,

@@ -2,10 +2,11 @@
 
 The environment's abstraction is rebuilt from the information in the file (environment id,
 layout, eta; ``--env`` / ``--layout`` override), its digest must match the file's, and
-:func:`synthesis.certificate.certify` must accept the controller. Exit 0 only when the
-certificate holds; 1 when it does not (or the file is for another abstraction or formula) or
-at ``--timeout``; 2 when the file cannot be read (missing, corrupt, edited, other format) or on
-bad input; 3 at the memory limit (``--max-memory``).
+:func:`synthesis.certificate.certify` must accept the controller in the form the file stores
+it (a dense table, the sparse entries or decision trees, each evaluated by its own lookup).
+Exit 0 only when the certificate holds; 1 when it does not (or the file is for another
+abstraction or formula) or at ``--timeout``; 2 when the file cannot be read (missing, corrupt,
+edited, other format) or on bad input; 3 at the memory limit (``--max-memory``).
 """
 
 from __future__ import annotations
@@ -103,9 +104,13 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
             f"the rebuilt abstraction is {digest}"
         )
         return EXIT_FAIL, verdict
-    con.print("[bold]certificate[/] (closed loop x Spot emptiness) ...")
+    verdict["controller_encoding"] = cf.encoding
+    con.print(
+        f"[bold]certificate[/] of the stored {cf.encoding} controller (closed loop x Spot "
+        "emptiness) ..."
+    )
     set_stage("certificate")
-    cert = certify(system, cf.mealy, cf.formula)
+    cert = certify(system, cf.controller, cf.formula)  # the stored form, through its own lookup
     summary = cert.summary()
     summary["blocked"] = summary["blocked"][:10]
     verdict.update(summary)

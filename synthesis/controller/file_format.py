@@ -6,6 +6,20 @@ verified against, an abstraction it was not synthesized for. A ``checksum`` over
 the document catches accidental corruption. Files are written atomically: a temporary file in
 the same directory is filled, flushed to disk and renamed over the target, so a reader sees the
 old file or the new one, never half of one.
+
+Versions (this build writes version 2 and reads 1 and 2):
+
+- **1**: ``mealy`` holds the dense tables ``action`` and ``next_state`` (``n_states`` rows of
+  ``n_observations`` integers, ``-1`` = undefined). Mostly ``-1`` for a controller with many
+  observations (57 MB for ``ABoCD-NoisyPosition-v0``).
+- **2**: ``mealy.encoding`` names the form (:mod:`synthesis.controller.stored`): ``"dense"``
+  (the version-1 tables), ``"sparse"`` (the default: only the defined entries, CSR rows of
+  packed little-endian integer arrays, zlib + base64: :mod:`synthesis.controller.packed`) or
+  ``"tree"`` (exact decision trees over the observation coordinates,
+  :mod:`synthesis.controller.tree`). The checksum covers the packed text as stored.
+
+:attr:`ControllerFile.controller` is the controller in its stored form (what ``abocd verify``
+certifies); :attr:`ControllerFile.mealy` is the dense table, built on first use.
 """
 
 from __future__ import annotations
@@ -24,6 +38,15 @@ from typing import Any
 import numpy as np
 
 from synthesis.controller.mealy import MealyMachine
+from synthesis.controller.sparse import SparseMealy
+from synthesis.controller.stored import (
+    ENCODINGS,
+    StoredController,
+    StoredFieldError,
+    controller_from_doc,
+    controller_to_doc,
+)
+from synthesis.controller.tree import TreeMealy
 
 __all__ = [
     "FORMAT",
@@ -31,6 +54,9 @@ __all__ = [
     "ControllerFile",
     "ControllerFileError",
     "document_checksum",
+    "encoding_of",
+    "stored_form",
+    "to_dense",
     "load_controller",
     "save_controller",
     "file_sha256",
@@ -38,7 +64,8 @@ __all__ = [
 ]
 
 FORMAT = "abocd-controller"
-VERSION = 1
+VERSION = 2
+READABLE_VERSIONS = (1, 2)
 
 
 class ControllerFileError(ValueError):
@@ -47,15 +74,68 @@ class ControllerFileError(ValueError):
 
 @dataclass
 class ControllerFile:
-    """The contents of a controller file."""
+    """The contents of a controller file: ``controller`` in its stored form."""
 
-    mealy: MealyMachine
+    controller: StoredController
     problem: dict[str, Any]
     system_digest: str
     formula: str
     report: dict[str, Any] = field(default_factory=dict)
     version: int = VERSION
     path: str | None = None
+    _dense: MealyMachine | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def encoding(self) -> str:
+        """``dense``, ``sparse`` or ``tree``: how the file stores the controller."""
+        return encoding_of(self.controller)
+
+    @property
+    def mealy(self) -> MealyMachine:
+        """The dense table (for a tree: its answer at every entry), built on first use."""
+        if self._dense is None:
+            self._dense = to_dense(self.controller)
+        return self._dense
+
+
+def encoding_of(c: StoredController) -> str:
+    """The stored form of ``c``: ``dense``, ``sparse`` or ``tree``."""
+    if isinstance(c, SparseMealy):
+        return "sparse"
+    if isinstance(c, TreeMealy):
+        return "tree"
+    return "dense"
+
+
+def to_dense(c: StoredController) -> MealyMachine:
+    """The dense table of a stored controller."""
+    if isinstance(c, MealyMachine):
+        return c
+    if isinstance(c, SparseMealy):
+        return c.to_mealy()
+    zs, ys = np.divmod(np.arange(c.n_states * c.n_observations), c.n_observations)
+    act, nxt = c.lookup(zs, ys)
+    return MealyMachine(c.n_states, c.n_observations, c.initial, act, nxt)
+
+
+def stored_form(
+    mealy: MealyMachine,
+    encoding: str,
+    *,
+    observation_shape: tuple[int, ...] | list[int] | None = None,
+    dont_care: bool = True,
+) -> StoredController:
+    """``mealy`` in the form ``encoding`` (``tree``: :func:`~synthesis.controller.tree.learn_tree`
+    over ``observation_shape``)."""
+    if encoding not in ENCODINGS:
+        raise ValueError(f"unknown encoding {encoding!r}; expected one of {', '.join(ENCODINGS)}")
+    if encoding == "sparse":
+        return SparseMealy.from_mealy(mealy)
+    if encoding == "tree":
+        from synthesis.controller.tree import learn_tree
+
+        return learn_tree(mealy, observation_shape, dont_care=dont_care)
+    return mealy
 
 
 def _jsonable(obj: Any) -> Any:
@@ -94,16 +174,6 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
     return h.hexdigest()
 
 
-def _mealy_to_doc(m: MealyMachine) -> dict[str, Any]:
-    return {
-        "n_states": int(m.n_states),
-        "n_observations": int(m.n_observations),
-        "initial": int(m.initial),
-        "action": np.asarray(m.action, dtype=np.int64).tolist(),
-        "next_state": np.asarray(m.next_state, dtype=np.int64).tolist(),
-    }
-
-
 def _dumps_compact_rows(doc: dict[str, Any]) -> str:
     """Indented JSON with each row of the model's tables on one line (readable, diffable)."""
     rows: list[str] = []
@@ -123,31 +193,46 @@ def _dumps_compact_rows(doc: dict[str, Any]) -> str:
 
 def save_controller(
     path: str | os.PathLike[str],
-    mealy: MealyMachine,
+    mealy: StoredController,
     *,
     problem_info: dict[str, Any],
     system_digest: str,
     formula: str,
     report: dict[str, Any] | None = None,
+    encoding: str | None = None,
 ) -> Path:
-    """Write a controller file atomically; returns its path.
+    """Write a controller file (version 2) atomically; returns its path.
 
-    Everything is serialised before the target is touched; on any failure the temporary file
-    is removed and an existing file at ``path`` is left as it was.
+    ``mealy`` is a dense :class:`MealyMachine` (stored as ``encoding``: ``"sparse"`` by
+    default, or ``"dense"``) or an already compact :class:`SparseMealy` / :class:`TreeMealy`
+    (stored as it is). Everything is serialised before the target is touched; on any failure
+    the temporary file is removed and an existing file at ``path`` is left as it was.
     """
     target = Path(path)
+    if isinstance(mealy, MealyMachine):
+        if encoding not in (None, "dense", "sparse"):
+            raise ValueError(
+                f"encoding {encoding!r} for a dense table: give 'dense' or 'sparse', or convert "
+                "it first (stored_form)"
+            )
+        mealy = stored_form(mealy, encoding or "sparse")
+    elif encoding is not None and encoding != encoding_of(mealy):
+        raise ValueError(f"a {encoding_of(mealy)} controller cannot be stored as {encoding!r}")
     doc: dict[str, Any] = {
         "format": FORMAT,
         "version": VERSION,
         "problem": _jsonable(dict(problem_info)),
         "system_digest": str(system_digest),
         "formula": str(formula),
-        "mealy": _mealy_to_doc(mealy),
+        "mealy": controller_to_doc(mealy),
         "report": _jsonable(dict(report or {})),
     }
     try:
         doc["checksum"] = document_checksum(doc)
-        text = _dumps_compact_rows(doc)
+        if isinstance(mealy, MealyMachine):
+            text = _dumps_compact_rows(doc)
+        else:
+            text = json.dumps(doc, indent=1, allow_nan=False) + "\n"
     except (TypeError, ValueError) as exc:
         raise ControllerFileError(f"cannot serialise the controller for {target}: {exc}") from exc
     _atomic_write_text(target, text)
@@ -213,41 +298,6 @@ def _require(doc: dict[str, Any], key: str, kind: type | tuple[type, ...], where
     return v
 
 
-def _int_matrix(v: Any, rows: int, cols: int, name: str, where: str) -> np.ndarray:
-    if not isinstance(v, list) or len(v) != rows:
-        raise ControllerFileError(f"{where}: field 'mealy.{name}' must be a list of {rows} rows")
-    for i, row in enumerate(v):
-        if not isinstance(row, list) or len(row) != cols:
-            raise ControllerFileError(
-                f"{where}: field 'mealy.{name}' row {i} must be a list of {cols} integers"
-            )
-        if any(not isinstance(e, int) or isinstance(e, bool) for e in row):
-            raise ControllerFileError(
-                f"{where}: field 'mealy.{name}' row {i} holds a non-integer entry"
-            )
-    return np.asarray(v, dtype=np.int64).reshape(rows, cols)
-
-
-def _mealy_from_doc(d: Any, where: str) -> MealyMachine:
-    if not isinstance(d, dict):
-        raise ControllerFileError(f"{where}: field 'mealy' must be an object")
-    n = _require(d, "n_states", int, f"{where}: mealy")
-    k = _require(d, "n_observations", int, f"{where}: mealy")
-    z0 = _require(d, "initial", int, f"{where}: mealy")
-    if n < 1 or k < 1:
-        raise ControllerFileError(
-            f"{where}: fields 'mealy.n_states' and 'mealy.n_observations' must be positive"
-        )
-    action = _int_matrix(d.get("action"), n, k, "action", where)
-    nxt = _int_matrix(d.get("next_state"), n, k, "next_state", where)
-    if np.any(action < -1) or np.any(nxt < -1):
-        raise ControllerFileError(f"{where}: 'mealy' entries must be >= -1 (-1 = undefined)")
-    try:
-        return MealyMachine(n_states=n, n_observations=k, initial=z0, action=action, next_state=nxt)
-    except ValueError as exc:
-        raise ControllerFileError(f"{where}: field 'mealy' is inconsistent: {exc}") from None
-
-
 def load_controller(
     path: str | os.PathLike[str],
     *,
@@ -284,17 +334,16 @@ def load_controller(
             f"{where}: field 'format' is {fmt!r}, expected {FORMAT!r} (not a controller file)"
         )
     version = _require(doc, "version", int, where)
-    if version != VERSION:
+    if version not in READABLE_VERSIONS:
         raise ControllerFileError(
             f"{where}: unsupported controller file version {version} (this build reads "
-            f"version {VERSION})"
+            f"versions {', '.join(map(str, READABLE_VERSIONS))})"
         )
     problem = _require(doc, "problem", dict, where)
     digest = _require(doc, "system_digest", str, where)
     formula = _require(doc, "formula", str, where)
     report = _require(doc, "report", dict, where)
-    mealy = _mealy_from_doc(doc.get("mealy"), where)
-    if verify_checksum:
+    if verify_checksum:  # before the model is decoded: a damaged file is named as such
         stored = _require(doc, "checksum", str, where)
         actual = document_checksum(doc)
         if stored != actual:
@@ -302,6 +351,12 @@ def load_controller(
                 f"{where}: checksum mismatch (the file was edited or damaged): stored {stored}, "
                 f"computed {actual}"
             )
+    if "mealy" not in doc:
+        raise ControllerFileError(f"{where}: missing field 'mealy'")
+    try:
+        controller = controller_from_doc(doc["mealy"], version)
+    except StoredFieldError as exc:
+        raise ControllerFileError(f"{where}: {exc}") from None
     if expected_digest is not None and digest != expected_digest:
         raise ControllerFileError(
             f"{where}: the controller was synthesized for abstraction {digest}, but the problem's "
@@ -312,7 +367,7 @@ def load_controller(
             f"{where}: the controller is for formula {formula!r}, expected {expected_formula!r}"
         )
     return ControllerFile(
-        mealy=mealy,
+        controller=controller,
         problem=problem,
         system_digest=digest,
         formula=formula,

@@ -146,4 +146,4 @@ def load_refined_controller(
                 f"{cf.path}: the controller was synthesized for abstraction {cf.system_digest}, "
                 f"but this environment's abstraction is {digest}"
             )
-    return refined_controller_for(problem, cf.mealy, name=f"abocd:{os.path.basename(path)}")
+    return refined_controller_for(problem, cf.controller, name=f"abocd:{os.path.basename(path)}")

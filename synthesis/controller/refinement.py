@@ -19,6 +19,7 @@ import numpy as np
 
 from synthesis.abstraction.maps import measurement_quantizer
 from synthesis.controller.mealy import MealyMachine
+from synthesis.controller.stored import StoredController
 from synthesis.problem import ControlProblem, NoisyPositionSensor, TileSensor
 
 Quantizer = Callable[[Any], int]
@@ -40,10 +41,11 @@ class OutputFeedbackController:
     """The abstract output-feedback controller induced by a Mealy model (Def. 5).
 
     ``reset()`` returns to the initial memory state; ``act(y)`` applies ``action[z, y]`` and
-    moves to ``next_state[z, y]``.
+    moves to ``next_state[z, y]``. The model may be a dense table or a compact stored form
+    (sparse table, decision trees), read through its own ``lookup``.
     """
 
-    def __init__(self, mealy: MealyMachine) -> None:
+    def __init__(self, mealy: StoredController) -> None:
         self.mealy = mealy
         self.memory = int(mealy.initial)
         self.steps = 0
@@ -77,13 +79,17 @@ class OutputFeedbackController:
                 f"observation {yi}{where} is out of range: the controller reads observations "
                 f"0..{m.n_observations - 1}"
             )
-        u = int(m.action[z, yi])
+        if isinstance(m, MealyMachine):
+            u, z2 = int(m.action[z, yi]), int(m.next_state[z, yi])
+        else:
+            a, n = m.lookup(np.array([z]), np.array([yi]))
+            u, z2 = int(a[0]), int(n[0])
         if u < 0:
             raise UnexpectedObservation(
                 f"the controller never expects observation {yi} in memory state {z}{where} "
                 "(undefined entry of the model): the abstraction does not cover this run"
             )
-        return u, int(m.next_state[z, yi])
+        return u, z2
 
 
 class RefinedController:
@@ -97,7 +103,7 @@ class RefinedController:
 
     def __init__(
         self,
-        mealy: MealyMachine,
+        mealy: StoredController,
         quantize: Quantizer,
         *,
         observation_shape: tuple[int, ...] = (),
@@ -136,7 +142,7 @@ class RefinedController:
             self.autoreset = mode
 
     @property
-    def mealy(self) -> MealyMachine:
+    def mealy(self) -> StoredController:
         return self.abstract.mealy
 
     @property
@@ -249,7 +255,7 @@ def observation_shape_for(problem: ControlProblem) -> tuple[int, ...]:
 
 
 def refined_controller_for(
-    problem: ControlProblem, mealy: MealyMachine, *, name: str = "abocd"
+    problem: ControlProblem, mealy: StoredController, *, name: str = "abocd"
 ) -> RefinedController:
     """The Thm. 1 refinement of ``mealy`` for ``problem``'s robot and sensor."""
     return RefinedController(
