@@ -238,8 +238,12 @@ TREE_CORRUPTIONS = [
     (lambda d: d.__setitem__("root", dict(d["root"], length=2)), "'mealy.root' holds 2"),
     (_repack("root", lambda a: a + 10_000), "root is out of range"),
     (_repack("feature", lambda a: np.where(a >= 0, 2, a)), "feature is out of range"),
-    (_repack("low", lambda a: np.where(np.arange(len(a)) == len(a) - 1, len(a) - 1, a)),
-     "child must be an earlier node"),
+    (lambda d: d.__setitem__("low", pack(np.where(unpack(d["feature"], "f") >= 0, 0,
+                                                  unpack(d["low"], "low")))),
+     "child must be an earlier node"),  # distance 0: a node its own child
+    (lambda d: d.__setitem__("high", pack(np.where(unpack(d["feature"], "f") >= 0, 10_000,
+                                                   unpack(d["high"], "high")))),
+     "child must be an earlier node"),  # before node 0
     (lambda d: d.__setitem__("observation_shape", [5, 5]), "product 20"),
     (lambda d: d.__setitem__("observation_shape", "4x5"), "list of ints"),
 ]

@@ -8,7 +8,10 @@
   ``next_state`` (``n_entries`` each).
 - ``tree``: :class:`~synthesis.controller.tree.TreeMealy`: ``observation_shape`` (a list of
   positive integers) and packed arrays ``root`` (``n_states``), ``feature``, ``threshold``,
-  ``low``, ``high`` (``n_nodes`` each).
+  ``low``, ``high`` (``n_nodes`` each). At an inner node (``feature >= 0``) ``low`` and
+  ``high`` hold the distance ``i - child`` from node ``i`` back to its child (``>= 1``: the
+  children come first; small numbers compress well); at a leaf they hold ``(action,
+  next_state)``, ``(-1, -1)`` for undefined.
 
 Every encoding carries ``n_states``, ``n_observations`` and ``initial``. Reading checks every
 field and every id (range, order, lengths) and raises ``ControllerFileError`` naming it.
@@ -60,8 +63,11 @@ def controller_to_doc(c: StoredController) -> dict[str, Any]:
     elif isinstance(c, TreeMealy):
         doc["observation_shape"] = list(c.observation_shape)
         doc["n_nodes"] = c.n_nodes
-        for name in ("root", "feature", "threshold", "low", "high"):
+        inner, ids = c.feature >= 0, np.arange(c.n_nodes)
+        for name in ("root", "feature", "threshold"):
             doc[name] = pack(getattr(c, name))
+        doc["low"] = pack(np.where(inner, ids - c.low, c.low))
+        doc["high"] = pack(np.where(inner, ids - c.high, c.high))
     else:
         doc["action"] = np.asarray(c.action, dtype=np.int64).tolist()
         doc["next_state"] = np.asarray(c.next_state, dtype=np.int64).tolist()
@@ -132,8 +138,11 @@ def controller_from_doc(d: Any, version: int) -> StoredController:
             nodes = _int(d, "n_nodes", minimum=1)
             lengths = {"root": n, "feature": nodes, "threshold": nodes, "low": nodes,
                        "high": nodes}  # fmt: skip
-            arrays = _arrays(d, tuple(lengths), lengths)
-            return TreeMealy(n, k, z0, tuple(shape), *arrays)
+            root, feature, threshold, low, high = _arrays(d, tuple(lengths), lengths)
+            inner, ids = feature >= 0, np.arange(nodes)
+            low = np.where(inner, ids - low, low)  # distances back to the children
+            high = np.where(inner, ids - high, high)
+            return TreeMealy(n, k, z0, tuple(shape), root, feature, threshold, low, high)
         action = _int_matrix(d.get("action"), n, k, "action")
         nxt = _int_matrix(d.get("next_state"), n, k, "next_state")
         if np.any(action < -1) or np.any(nxt < -1):
