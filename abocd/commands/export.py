@@ -20,6 +20,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from abocd.commands.options import add_quiet_argument
+
 if TYPE_CHECKING:
     from synthesis.controller.file_format import ControllerFile
 
@@ -50,6 +52,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="--format tree: keep the undefined entries undefined (bigger trees; default: "
         "they are don't-cares)",
     )
+    add_quiet_argument(p)
     p.set_defaults(func=main)
 
 
@@ -83,7 +86,7 @@ def _write_controller_file(args: argparse.Namespace, cf: ControllerFile) -> int:
     shape = _observation_shape(args, cf)
     try:
         stored = stored_form(cf.mealy, args.format, observation_shape=shape,
-                             dont_care=not args.exact_domain)  # fmt: skip
+                             dont_care=not args.exact_domain, progress=not args.quiet)  # fmt: skip
         problem = dict(cf.problem)
         detail = ""
         if isinstance(stored, TreeMealy):

@@ -404,7 +404,8 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
         if args.encoding == "tree":
             con.print(f"[bold]decision trees[/] over observation coordinates {obs_shape} ...")
             set_stage("controller encoding (decision trees)")
-        stored = stored_form(result.mealy, args.encoding, observation_shape=obs_shape)
+        stored = stored_form(result.mealy, args.encoding, observation_shape=obs_shape,
+                             progress=progress)  # fmt: skip
         report["controller_encoding"] = args.encoding
         con.print(f"[bold]certificate[/] of the {args.encoding} controller (closed loop x Spot "
                   "emptiness) ...")  # fmt: skip

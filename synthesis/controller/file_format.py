@@ -124,6 +124,7 @@ def stored_form(
     *,
     observation_shape: tuple[int, ...] | list[int] | None = None,
     dont_care: bool = True,
+    progress: bool = False,
 ) -> StoredController:
     """``mealy`` in the form ``encoding`` (``tree``: :func:`~synthesis.controller.tree.learn_tree`
     over ``observation_shape``)."""
@@ -134,7 +135,7 @@ def stored_form(
     if encoding == "tree":
         from synthesis.controller.tree import learn_tree
 
-        return learn_tree(mealy, observation_shape, dont_care=dont_care)
+        return learn_tree(mealy, observation_shape, dont_care=dont_care, progress=progress)
     return mealy
 
 

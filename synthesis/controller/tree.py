@@ -143,37 +143,33 @@ class TreeMealy:
 # --- learning ----------------------------------------------------------------------------------
 
 
-def _xlogx(c: Array) -> Array:
-    c = c.astype(np.float64)
-    return np.where(c > 0, c * np.log(np.maximum(c, 1.0)), 0.0)
-
-
-def _best_split(coords: Array, labels: Array) -> tuple[int, int]:
+def _best_split(coords: Array, labels: Array, n_classes: int, xlogx: Array) -> tuple[int, int]:
     """``(feature, threshold)`` minimising the summed entropy of the two sides
-    (``n_l H_l + n_r H_r``); ``labels`` are ``0 .. C-1``. The points must not all agree."""
+    (``n_l H_l + n_r H_r``); ``labels`` are in ``0 .. n_classes - 1``, ``xlogx[c] = c log c``.
+    The points must not all agree."""
     n = len(labels)
-    n_classes = int(labels.max()) + 1
     if n_classes > _BIG_CLASSES:  # keep the count matrix small: the rare outputs as one
-        freq = np.bincount(labels)
+        freq = np.bincount(labels, minlength=n_classes)
         keep = np.argsort(-freq, kind="stable")[: _BIG_CLASSES - 1]
         remap = np.full(n_classes, _BIG_CLASSES - 1, dtype=np.int64)
         remap[keep] = np.arange(len(keep))
         labels = remap[labels]
         n_classes = _BIG_CLASSES
     best = (math.inf, -1, 0)
+    rows = np.arange(n)
     for d in range(coords.shape[1]):
         order = np.argsort(coords[:, d], kind="stable")
         c = coords[order, d]
         valid = np.flatnonzero(c[:-1] < c[1:])  # split after position i
         if not len(valid):
             continue
-        onehot = np.zeros((n, n_classes), dtype=np.int32)
-        onehot[np.arange(n), labels[order]] = 1
-        left = np.cumsum(onehot, axis=0)[valid]
-        right = onehot.sum(axis=0)[None, :] - left
-        nl = (valid + 1).astype(np.float64)
-        nr = n - nl
-        cost = _xlogx(nl) - _xlogx(left).sum(1) + _xlogx(nr) - _xlogx(right).sum(1)
+        onehot = np.zeros((n, n_classes), dtype=np.int64)
+        onehot[rows, labels[order]] = 1
+        counts = np.cumsum(onehot, axis=0)
+        left = counts[valid]
+        right = counts[-1][None, :] - left
+        nl = valid + 1
+        cost = xlogx[nl] - xlogx[left].sum(1) + xlogx[n - nl] - xlogx[right].sum(1)
         j = int(np.argmin(cost))
         if cost[j] < best[0] - 1e-9:
             best = (float(cost[j]), d, int(c[valid[j]]))
@@ -185,9 +181,11 @@ def _best_split(coords: Array, labels: Array) -> tuple[int, int]:
 class _Builder:
     """Hash-consed nodes, stored children first."""
 
-    def __init__(self) -> None:
+    def __init__(self, max_points: int) -> None:
         self.nodes: list[tuple[int, int, int, int]] = []
         self.index: dict[tuple[int, int, int, int], int] = {}
+        c = np.arange(max_points + 1, dtype=np.float64)
+        self.xlogx = c * np.log(np.maximum(c, 1.0))
 
     def node(self, key: tuple[int, int, int, int]) -> int:
         found = self.index.get(key)
@@ -198,28 +196,36 @@ class _Builder:
 
     def tree(self, coords: Array, act: Array, nxt: Array) -> int:
         """The root of an exact tree for the points ``coords`` with outputs ``(act, nxt)``."""
-        # explicit stack: (coords, act, nxt, state); state None = not split yet
+        if len(coords) == 0:
+            return self.node((-1, 0, -1, -1))
+        code = act * (int(nxt.max()) + 2) + nxt
+        first, labels = np.unique(code, return_index=True, return_inverse=True)[1:]
+        labels = labels.reshape(-1)
+        n_classes = len(first)
+        leaf_of: list[int | None] = [None] * n_classes  # made when first reached (post-order)
+        # explicit stack of (points, split); split None = not split yet
         result: list[int] = []
-        stack: list[tuple[Array, Array, Array, tuple[int, int] | None]] = [
-            (coords, act, nxt, None)
-        ]
+        stack: list[tuple[Array, tuple[int, int] | None]] = [(np.arange(len(coords)), None)]
         while stack:
-            c, a, s, split = stack.pop()
+            idx, split = stack.pop()
             if split is not None:
                 hi, lo = result.pop(), result.pop()
                 result.append(lo if lo == hi else self.node((split[0], split[1], lo, hi)))
                 continue
-            code = a * (int(s.max()) + 2) + s
-            if len(c) == 0 or np.all(code == code[0]):
-                a0, s0 = (int(a[0]), int(s[0])) if len(c) else (-1, -1)
-                result.append(self.node((-1, 0, a0, s0)))
+            lab = labels[idx]
+            if lab.min() == lab.max():
+                k = int(lab[0])
+                if leaf_of[k] is None:
+                    i = int(first[k])
+                    leaf_of[k] = self.node((-1, 0, int(act[i]), int(nxt[i])))
+                result.append(leaf_of[k])
                 continue
-            _, labels = np.unique(code, return_inverse=True)
-            f, t = _best_split(c, labels.reshape(-1))
+            c = coords[idx]
+            f, t = _best_split(c, lab, n_classes, self.xlogx)
             go_low = c[:, f] <= t
-            stack.append((c, a, s, (f, t)))
-            stack.append((c[~go_low], a[~go_low], s[~go_low], None))
-            stack.append((c[go_low], a[go_low], s[go_low], None))
+            stack.append((idx, (f, t)))
+            stack.append((idx[~go_low], None))
+            stack.append((idx[go_low], None))
         return result[0]
 
 
@@ -228,9 +234,11 @@ def learn_tree(
     observation_shape: Sequence[int] | None = None,
     *,
     dont_care: bool = True,
+    progress: bool = False,
 ) -> TreeMealy:
     """Exact decision trees for ``m`` (see the module docs); ``observation_shape`` defaults to
-    ``(m.n_observations,)`` (one coordinate: the observation id)."""
+    ``(m.n_observations,)`` (one coordinate: the observation id). ``progress`` shows a bar over
+    the memory states on stderr."""
     shape = tuple(int(v) for v in (observation_shape or (m.n_observations,)))
     if math.prod(shape) != m.n_observations:
         raise ValueError(
@@ -238,11 +246,20 @@ def learn_tree(
         )
     st, dims = strides(shape), np.asarray(shape, dtype=np.int64)
     coords_all = (np.arange(m.n_observations)[:, None] // st[None, :]) % dims[None, :]
-    b = _Builder()
+    b = _Builder(m.n_observations)
     roots = np.zeros(m.n_states, dtype=np.int64)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=m.n_states, desc="decision trees", unit="state", unit_scale=True)
     for z in range(m.n_states):
         ys = np.flatnonzero(m.action[z] >= 0) if dont_care else np.arange(m.n_observations)
         roots[z] = b.tree(coords_all[ys], m.action[z, ys], m.next_state[z, ys])
+        if bar is not None and (z % 256 == 255 or z == m.n_states - 1):
+            bar.update(z + 1 - bar.n)
+    if bar is not None:
+        bar.close()
     nodes = np.asarray(b.nodes, dtype=np.int64).reshape(-1, 4)
     return TreeMealy(m.n_states, m.n_observations, m.initial, shape, roots,
                      nodes[:, 0], nodes[:, 1], nodes[:, 2], nodes[:, 3])  # fmt: skip
