@@ -23,6 +23,11 @@ ENV_IDS: dict[str, tuple[str, dict[str, object]]] = {
         "Fig. 2: the same unicycle and task, observes its position with error <= epsilon (Box)",
         {"layout": "tiles4x4", "sensor": "noisy_position"},
     ),
+    "ABoCD-PaperTiles-v0": (
+        "Fig. 1 in the paper's form: the same unicycle, 0.5 m tiles (4x4 cells), edges and "
+        "regions off the grid (49% ambiguous cells), tile colour only (Discrete)",
+        {"layout": "paper4x4", "sensor": "tiles"},
+    ),
     "ABoCD-PointTiles-v0": (
         "small variant: point robot on 6x6 half-metre tiles, tile colour only (fast synthesis)",
         {"layout": "point3x3", "sensor": "tiles"},

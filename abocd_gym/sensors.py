@@ -78,3 +78,47 @@ def measurement_cell(sensor: NoisyPositionSensor, measurement: Array) -> Array:
     m = np.atleast_2d(np.asarray(measurement, dtype=float))
     eta = np.asarray(sensor.eta)
     return np.floor(m / eta + 0.5).astype(np.int64)
+
+
+class CompassSensor:
+    """A coarse compass: the heading's sector out of ``sectors`` equal ones (issue 13, item 4).
+
+    Sector ``s`` is the half-open arc ``[offset + s w, offset + (s + 1) w)`` with
+    ``w = 2 pi / sectors`` (the heading taken modulo ``2 pi``). With the colour sensor it makes the
+    observation ``(colour, sector)``; :func:`abocd_gym.compass.with_compass` builds that product
+    observation map on an abstraction.
+    """
+
+    def __init__(self, sectors: int, offset: float = 0.0) -> None:
+        if int(sectors) != sectors or sectors < 1:
+            raise ValueError(f"compass sectors must be a positive whole number, got {sectors}")
+        if not math.isfinite(offset):
+            raise ValueError(f"compass offset must be finite, got {offset}")
+        self.sectors = int(sectors)
+        self.offset = float(offset)
+        self.width = 2 * math.pi / self.sectors
+
+    def read(self, theta: Array | float) -> Array:
+        """Sector index of each heading (int64)."""
+        t = np.mod(np.asarray(theta, dtype=float) - self.offset, 2 * math.pi)
+        return np.minimum((t // self.width).astype(np.int64), self.sectors - 1)
+
+    def meeting(self, lo: Array, hi: Array, *, closed: bool = False) -> Array:
+        """Bool ``(N, sectors)``: the sectors that heading intervals ``[lo, hi)`` (``closed``:
+        ``[lo, hi]``) meet; intervals are at most ``2 pi`` long."""
+        lo = np.asarray(lo, dtype=float)
+        hi = np.asarray(hi, dtype=float)
+        out = np.zeros((len(lo), self.sectors), dtype=bool)
+        a = (lo - self.offset) / self.width
+        b = (hi - self.offset) / self.width
+        first = np.floor(a + 1e-9).astype(np.int64)
+        # last sector touched: the one containing hi (closed) or just below hi (half-open)
+        if closed:
+            last = np.floor(b + 1e-9).astype(np.int64)
+        else:
+            last = np.ceil(b - 1e-9).astype(np.int64) - 1
+        span = np.maximum(last - first, 0)
+        for k in range(int(span.max(initial=0)) + 1):
+            rows = np.flatnonzero(span >= k)
+            out[rows, (first[rows] + k) % self.sectors] = True
+        return out
