@@ -105,7 +105,10 @@ class CompassSensor:
 
     def meeting(self, lo: Array, hi: Array, *, closed: bool = False) -> Array:
         """Bool ``(N, sectors)``: the sectors that heading intervals ``[lo, hi)`` (``closed``:
-        ``[lo, hi]``) meet; intervals are at most ``2 pi`` long."""
+        ``[lo, hi]``) meet; intervals are at most ``2 pi`` long. An interval end within 1e-9
+        sector widths of a sector edge counts as on it (so heading cells whose edges are sector
+        edges up to rounding read one sector); the float sliver this leaves out is what a
+        compass in an environment would have to read the way the grid rounds."""
         lo = np.asarray(lo, dtype=float)
         hi = np.asarray(hi, dtype=float)
         out = np.zeros((len(lo), self.sectors), dtype=bool)

@@ -172,6 +172,8 @@ def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
                        facecolors=colour if filled else "none", edgecolors=colour,
                        label=None if lab in seen else lab)  # fmt: skip
             seen.add(lab)
+            if not filled:  # the other engines' points carry no label (the first one's do)
+                continue
             ax.annotate(r["layout"].replace("paper", ""), (r["cells"], r[key]),
                         textcoords="offset points", xytext=(6, 4) if i % 2 else (-6, -10),
                         ha="left" if i % 2 else "right", fontsize=7)  # fmt: skip
@@ -180,9 +182,10 @@ def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
         ax.grid(alpha=0.3)
     lim = rows[0]["limits"] if rows else {}
     axes[0].axhline(lim.get("timeout_s", 0), color="tab:orange", lw=0.8, ls="--")
-    axes[1].legend(fontsize=7, loc="upper left")
+    handles, labels = axes[1].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=max(1, len(labels)))
     fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     tmp = path.with_suffix(".tmp.png")
     fig.savefig(tmp, dpi=120)
     plt.close(fig)
@@ -215,6 +218,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--md", default=str(ROOT / "docs" / "img" / "paper_layouts.md"))
     ap.add_argument("--plot", default=str(ROOT / "docs" / "img" / "paper_layouts.png"))
     ap.add_argument("--keep", default=None, help="keep controllers, reports, logs in this folder")
+    ap.add_argument("--append", action="store_true",
+                    help="keep the rows of --out for other (layout, engine) pairs")
     ap.add_argument("--replot", action="store_true",
                     help="only redraw --plot and --md from the rows in --out")
     args = ap.parse_args(argv)
@@ -253,8 +258,16 @@ def main(argv: list[str] | None = None) -> int:
                       f"{r['seconds']} s, {r['peak_mib']} MiB, "
                       f"{_fmt(r['controller_states'])} controller states",
                       file=sys.stderr, flush=True)  # fmt: skip
+    command = " ".join(["scripts/bench_paper_layouts.py", *(argv or sys.argv[1:])])
+    commands = [command]
+    if args.append and Path(args.out).is_file():
+        old = json.loads(Path(args.out).read_text())
+        done = {(r["layout"], r["engine"]) for r in rows}
+        rows = [r for r in old["rows"] if (r["layout"], r["engine"]) not in done] + rows
+        commands = old.get("commands", [old.get("command")]) + commands
     doc = {
-        "command": " ".join(["scripts/bench_paper_layouts.py", *(argv or sys.argv[1:])]),
+        "command": command,
+        "commands": commands,
         "env": args.env,
         "limits": {"timeout_s": args.timeout, "max_memory": args.max_memory},
         "machine": {"cpus": os.cpu_count(), "load_average": list(os.getloadavg())},
