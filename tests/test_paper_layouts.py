@@ -116,7 +116,8 @@ def test_compass_sectors() -> None:
     lo = -math.pi + np.arange(16) * e - e / 2
     aligned = CompassSensor(4, -3 * math.pi / 16)  # sector edges on heading-cell edges
     assert aligned.meeting(lo, lo + e).sum(axis=1).tolist() == [1] * 16
-    assert sorted(aligned.meeting(lo, lo + e, closed=True).sum(axis=1).tolist()) == [1] * 12 + [2] * 4
+    closed = aligned.meeting(lo, lo + e, closed=True).sum(axis=1).tolist()
+    assert sorted(closed) == [1] * 12 + [2] * 4
     assert c.meeting(lo, lo + e).sum(axis=1).tolist().count(2) == 4  # edges at cell centres
     with pytest.raises(ValueError, match="sectors"):
         CompassSensor(0)

@@ -194,7 +194,12 @@ def check_problem(problem: ControlProblem, seed: int = 0, n_pairs: int = 600) ->
     cell_of = np.repeat(cells, 4)
     if isinstance(problem.sensor, TileSensor):
         r = _readings(problem, x, rng)
-        assert np.all(pa.observations[cell_of][r]), "a reading is missing from H^"
+        # H^ covers the states, the arena box: a cell sticking out of an arena whose edge is off
+        # the grid (the paper* layouts) also holds points that are no states, on no tile
+        state = problem.arena().contains(x[:, list(problem.position_dims)])
+        assert state.mean() > 0.5  # most sampled points are states: the check still bites
+        missing = r & ~pa.observations[cell_of]
+        assert not missing[state].any(), "a reading is missing from H^"
     else:
         ids = _readings(problem, x, rng)
         assert np.all(pa.observations[cell_of, ids]), "a measurement cell is missing from H^"
