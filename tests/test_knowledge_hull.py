@@ -89,11 +89,14 @@ def test_hull_mode_agrees_with_brute_force_and_is_certified(kw):
         assert [a["knowledge"] for a in res.report["attempts"]] == ["hull", "exact"]
 
 
-def test_auto_uses_hulls_on_a_colour_grid_and_exact_knowledge_without_a_grid():
+def test_auto_uses_hulls_only_on_a_colour_grid_with_ambiguous_cells():
     n = 6
-    system = grid_robot_system(n, headings=4, seed=1, pickup=[(0, 0)], dropoff=[(5, 5)])
-    assert solve(system, DEFAULT_TASK).report["knowledge"] == "exact"  # no grid geometry
-    res = solve(_with_grid(system, n, 4), DEFAULT_TASK)
+    kw = dict(headings=4, seed=1, pickup=[(0, 0)], dropoff=[(5, 5)])
+    plain = grid_robot_system(n, **kw)
+    assert solve(plain, DEFAULT_TASK).report["knowledge"] == "exact"  # no grid geometry
+    on_grid = solve(_with_grid(plain, n, 4), DEFAULT_TASK).report  # one colour per cell
+    assert on_grid["knowledge"] == "exact" and on_grid["heuristic"] == "size"
+    res = solve(_with_grid(grid_robot_system(n, ambiguous=0.5, **kw), n, 4), DEFAULT_TASK)
     first = res.report.get("attempts", [res.report])[0]
     assert first["knowledge"] == "hull" and res.report["heuristic"] == "distance"
 

@@ -48,11 +48,22 @@ Soundness of the shortcuts used:
 - Partial exploration. The explored part is solved with unexplored positions counted as winning
   (then a loss of the initial position is real) and as losing (then a win is real).
 
+- Hulls (``knowledge="hull"``, :mod:`synthesis.engines.knowledge.hull`). On a grid abstraction
+  the knowledge after each observation may be replaced by its box hull per (heading, automaton
+  state), kept to full-observation winning pairs that may emit the observation: a superset, so
+  a win is real; a loss proves nothing and the exact game is played next.
+
 Exploration. Each round solves the optimistic game (frontier = winning) and follows its
 strategy from the initial position; the frontier positions that strategy reaches are expanded
 (cheapest first: the strategy minimises the worst-case cost of reaching an accepting or frontier
-position, a frontier position costing in proportion to ``|K|``), then speculatively the cheapest
-successors of those. The search stops as soon as the initial position is decided.
+position). A frontier position costs ``frontier_weight * |K|`` (``heuristic="size"``) or the
+largest full-observation distance of its owing runs to their next accepting transition, an
+admissible bound, plus ``|K| // frontier_weight`` (``heuristic="distance"``). With
+``batch_fraction > 0`` the cheapest successors of the expanded positions are expanded
+speculatively as well. ``"auto"`` picks hulls, the distance heuristic and no speculation for a
+colour sensor (few observations) on a grid, exact knowledge, the size heuristic and batches of
+a quarter otherwise. The search stops as soon as the initial position is decided. Positions are
+interned in one flat hashed arena (:mod:`synthesis.engines.knowledge.store`).
 
 Controller. The memory of the extracted Mealy machine is the position the controller is in after
 its move (``(K, O)`` and input); on an observation it moves to the next position and outputs the
@@ -69,6 +80,9 @@ Spot's deterministic parity automaton with Zielonka's algorithm (route ``"parity
 Modules: :mod:`~synthesis.engines.knowledge.tables` (the automaton as CSR tables),
 :mod:`~synthesis.engines.knowledge.product` (``S^ x D`` and the full-observation pre-pass),
 :mod:`~synthesis.engines.knowledge.game` (positions, expansion, strategy),
+:mod:`~synthesis.engines.knowledge.expand` (the compiled successor kernel),
+:mod:`~synthesis.engines.knowledge.hull` (box hulls), :mod:`~synthesis.engines.knowledge.store`
+(the position arena),
 :mod:`~synthesis.engines.knowledge.explore` (the exploration rounds),
 :mod:`~synthesis.engines.knowledge.solve` (the engine's entry point),
 :mod:`~synthesis.engines.knowledge.counting` (the counting game).

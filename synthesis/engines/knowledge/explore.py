@@ -72,6 +72,8 @@ def _explore(
         done = 0
         tick = len(heap)
         while heap and done < quota:
+            if done % 512 == 511 and deadline is not None and time.perf_counter() > deadline:
+                break  # a large batch must not run far past the deadline
             _, _, p = heapq.heappop(heap)
             if not game.is_open(p):
                 continue

@@ -5,6 +5,8 @@ from __future__ import annotations
 import sys
 import time
 
+import numpy as np
+
 from synthesis.engines.knowledge.explore import run_knowledge_game
 from synthesis.engines.knowledge.hull import HullGeometry
 from synthesis.engines.knowledge.product import KnowledgeProduct
@@ -17,12 +19,14 @@ from synthesis.resources import peak_rss_mib
 def _auto_settings(system: FiniteSystem, knowledge: str, heuristic: str,
                    batch_fraction: float | None) -> tuple[str, str, float]:
     """Resolve ``"auto"``: box hulls, the distance heuristic and strategy-only expansion on a grid
-    abstraction with few observations (a colour sensor, where exact knowledge comes in very many
-    shapes); exact knowledge, the size heuristic and speculative batches otherwise (a position
+    abstraction with few observations (a colour sensor) where some cell may emit several of them
+    (tile edges off the grid: exact knowledge then comes in very many shapes); exact knowledge,
+    the size heuristic and speculative batches otherwise (one reading per cell, or a position
     sensor: small knowledge, many observations)."""
     colour_like = system.n_observations <= 64 and HullGeometry.of(system) is not None
+    ambiguous = bool((np.asarray(system.observations).sum(axis=1) > 1).any())
     if knowledge == "auto":
-        knowledge = "hull" if colour_like else "exact"
+        knowledge = "hull" if colour_like and ambiguous else "exact"
     if heuristic == "auto":
         heuristic = "distance" if knowledge == "hull" else "size"
     if batch_fraction is None:
