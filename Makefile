@@ -19,6 +19,7 @@ $(STAMP): pyproject.toml constraints.txt setup.py $(wildcard synthesis/*.h synth
 
 demo: $(STAMP)
 	$(BIN)/abocd compare ABoCD-Tiles-v0 --budget demo --out runs/demo
+	$(BIN)/abocd compare ABoCD-PaperTiles-v0 --budget demo --policies "" --out runs/demo-paper
 
 test: $(STAMP)
 	$(BIN)/ruff check .
