@@ -20,13 +20,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
+
+from synthesis.limits import wait_with_deadline
 
 ROOT = Path(__file__).resolve().parents[1]
 PI = math.pi
@@ -196,16 +197,7 @@ def main(argv: list[str] | None = None) -> int:
         with tempfile.TemporaryFile("w+") as fo, tempfile.TemporaryFile("w+") as fe:
             proc = subprocess.Popen(cmd, stdout=fo, stderr=fe, text=True)
             deadline = t0 + 3 * args.timeout + 300  # a hung try: abstraction, two limited runs
-            while True:
-                pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
-                if pid:
-                    break
-                if time.perf_counter() > deadline:
-                    proc.kill()
-                    pid, status, usage = os.wait4(proc.pid, 0)
-                    break
-                time.sleep(0.2)
-            proc.returncode = os.waitstatus_to_exitcode(status)
+            _, usage, _ = wait_with_deadline(proc, deadline)
             fo.seek(0)
             fe.seek(0)
             out, err = fo.read(), fe.read()

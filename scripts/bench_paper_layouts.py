@@ -28,6 +28,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from synthesis.limits import wait_with_deadline
+
 ROOT = Path(__file__).resolve().parents[1]
 FAMILY = (
     "paper3x3_ongrid", "paper3x3", "paper4x4_ongrid", "paper4x4", "paper4x4_strip",
@@ -78,19 +80,8 @@ def run_one(layout: str, engine: str, timeout: float, max_memory: str, env_id: s
     with open(log, "w", encoding="utf-8") as fh:
         proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, cwd=ROOT)
         # guard against a hung CLI: its own limit plus abstraction and start-up
-        deadline = t0 + timeout + 120
-        while True:
-            pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
-            if pid:
-                break
-            if time.perf_counter() > deadline:
-                proc.kill()
-                pid, status, usage = os.wait4(proc.pid, 0)
-                break
-            time.sleep(0.2)
+        code, usage, _ = wait_with_deadline(proc, t0 + timeout + 120)
     seconds = time.perf_counter() - t0
-    code = os.waitstatus_to_exitcode(status)
-    proc.returncode = code
     report = json.loads(rep.read_text()) if rep.is_file() else None
     eng = (report or {}).get("engine_report") or {}
     cert = (report or {}).get("certificate") or {}

@@ -249,3 +249,23 @@ def run_limited(
         elif max_memory is not None and code is not None and code < 0:
             out.detail += " (possibly the memory limit)"
     return out
+
+
+def wait_with_deadline(proc: Any, deadline: float, poll: float = 0.2) -> tuple[int, Any, bool]:
+    """Wait for the child process ``proc`` (a ``subprocess.Popen``) until ``deadline``
+    (``time.perf_counter()``), killing it past that. Returns ``(exit code, rusage of the
+    child, killed)``: ``ru_maxrss`` is the child's peak resident set (its own tree)."""
+    killed = False
+    while True:
+        pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+        if pid:
+            break
+        if time.perf_counter() > deadline:
+            proc.kill()
+            killed = True
+            pid, status, usage = os.wait4(proc.pid, 0)
+            break
+        time.sleep(poll)
+    code = os.waitstatus_to_exitcode(status)
+    proc.returncode = code
+    return code, usage, killed
