@@ -238,6 +238,19 @@ def test_bad_input_exits_2(tmp_path, capsys):
     assert main(["synthesize", ENV, "--engine", "magic", "--out", out, "--quiet"]) == 2
     assert "magic" in capsys.readouterr().err
     assert main(["synthesize", ENV, "--layout", str(tmp_path / "x.toml"), "--out", out]) == 2
+    assert main(["synthesize", ENV, "--engine", "sat", "--knowledge", "hull", "--out", out,
+                 "--quiet"]) == 2  # fmt: skip
+    assert "--knowledge" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("mode", ["exact", "hull"])
+def test_knowledge_mode_is_chosen_on_the_command_line(tmp_path, mode):
+    out, rep = tmp_path / "c.json", tmp_path / "r.json"
+    code = main(["synthesize", ENV, *SYNTH_ARGS, "--knowledge", mode, "--out", str(out),
+                 "--report", str(rep)])  # fmt: skip
+    report = json.loads(rep.read_text())["engine_report"]
+    assert code == 0 and report["realizable"] is True
+    assert report.get("attempts", [report])[0]["knowledge"] == mode
     assert main(["synthesize", ENV, "--out", str(tmp_path / "no" / "c.json")]) == 2
 
 

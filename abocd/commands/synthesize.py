@@ -59,6 +59,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="synthesis engine: knowledge (the default: knowledge-breakpoint game) or sat "
         "(bounded synthesis)",
     )
+    p.add_argument(
+        "--knowledge",
+        choices=("auto", "exact", "hull"),
+        default=None,
+        help="knowledge engine only: exact knowledge sets, their box hulls (a sound "
+        "over-approximation; a lost hull game is replayed exactly) or auto (hulls where a cell "
+        "may read several colours; the default)",
+    )
     add_limit_arguments(p)
     p.add_argument(
         "--eta",
@@ -328,6 +336,8 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
     engine = args.engine or DEFAULT_ENGINE
     if engine not in ENGINES:
         raise InputError(f"unknown engine {engine!r}; known: {', '.join(sorted(ENGINES))}")
+    if args.knowledge is not None and engine != "knowledge":
+        raise InputError(f"--knowledge applies to the knowledge engine, not to {engine!r}")
     out = Path(args.out)
     for flag, target in (("--out", out), ("--report", args.report)):
         if target is None:
@@ -381,7 +391,9 @@ def run(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
     t0 = time.perf_counter()
     set_stage(f"synthesis (engine {engine}: automata and game)")
     left = None if deadline is None else max(0.0, deadline - t0 - _ENGINE_MARGIN_S)
-    result = synthesize(system, problem.formula, engine=engine, timeout=left, progress=progress)
+    options = {} if args.knowledge is None else {"knowledge": args.knowledge}
+    result = synthesize(system, problem.formula, engine=engine, timeout=left, progress=progress,
+                        **options)
     syn_seconds = time.perf_counter() - t0
     engine_report = dict(result.report)
     for key in ("automaton_states", "product_states", "controller_states"):
