@@ -204,9 +204,18 @@ def main() -> int:
         print(f"{right}/{len(rows)} verdicts right; total {total:.2f} s; "
               f"all controllers model-checked: {checked}")
         result["ltl"] = rows
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(result, indent=1, default=str))
-    print(f"wrote {args.out}", file=sys.stderr)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if args.only and out.is_file():
+        # --only replaces its own section and keeps the others' last figures
+        try:
+            result = {**json.loads(out.read_text()), **result}
+        except json.JSONDecodeError:
+            print(f"{out} is not JSON: overwritten", file=sys.stderr)
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(json.dumps(result, indent=1, default=str))
+    tmp.replace(out)
+    print(f"wrote {out}", file=sys.stderr)
     return 0
 
 
