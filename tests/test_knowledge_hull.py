@@ -84,9 +84,23 @@ def test_hull_mode_agrees_with_brute_force_and_is_certified(kw):
     if res.realizable:
         assert certify(system, res.mealy, DEFAULT_TASK).ok
     else:
-        # a lost hull game proves nothing: the "unrealizable" verdict comes from exact knowledge
+        # a lost hull game proves nothing: the "unrealizable" verdict comes from exact knowledge,
+        # from all initial cells or from two look-alike ones (fewer runs: a loss there is real)
         assert res.report["knowledge"] == "exact"
-        assert [a["knowledge"] for a in res.report["attempts"]] == ["hull", "exact"]
+        assert [a["knowledge"] for a in res.report["attempts"]][:2] == ["hull", "exact"]
+        pair = res.report.get("refuted_from_initial_cells")
+        if pair is not None:
+            assert set(pair) <= set(system.initial.tolist())
+            assert (system.observations[pair[0]] == system.observations[pair[1]]).all()
+
+
+def test_lookalike_pairs_share_their_observations():
+    from synthesis.engines.knowledge.solve import _lookalike_pairs
+
+    system = grid_robot_system(6, seed=2, start=[(0, 0), (2, 0), (4, 0), (5, 5)])
+    for a, b in _lookalike_pairs(system):
+        assert a != b and a in system.initial and b in system.initial
+        assert (system.observations[a] == system.observations[b]).all()
 
 
 def test_auto_uses_hulls_only_on_a_colour_grid_with_ambiguous_cells():

@@ -123,6 +123,7 @@ def run_knowledge_game(
     hull: HullGeometry | None = None,
     product: KnowledgeProduct | None = None,
     heuristic: str = "size",
+    initial: np.ndarray | None = None,
 ) -> tuple[bool | None, MealyMachine | None, dict[str, object]]:
     """Explore and solve the knowledge game of ``system`` and the universally read automaton
     ``aut`` (Buchi: accepting transitions infinitely often on every run); with ``hull`` the
@@ -132,7 +133,8 @@ def run_knowledge_game(
     if product is None:
         product = KnowledgeProduct(system, aut)
     t_product = time.perf_counter() - t0
-    game = KnowledgeGame(product, frontier_weight=frontier_weight, hull=hull, heuristic=heuristic)
+    game = KnowledgeGame(product, frontier_weight=frontier_weight, hull=hull, heuristic=heuristic,
+                         initial=initial)
     verdict, choice, info = _explore(
         game, deadline, progress, max_positions, batch_fraction, fill, pessimistic_every
     )

@@ -165,6 +165,7 @@ class KnowledgeGame:
     Position 0 is a virtual root whose single environment node leads to the initial positions
     (one per first observation). Every other position is a knowledge ``K`` with its breakpoint
     set ``O`` (sorted pairs ``cell * |D| + q``), interned in a :class:`PositionStore`.
+    ``initial`` replaces the system's initial cells (a subset: its loss is the system's loss).
     Environment node ``e`` is input ``env_input[e]``; its successors (one per observation that
     some successor cell may emit) are ``env_succ[env_ptr[e]:env_ptr[e + 1]]`` with observations
     ``env_obs[...]``; the nodes of position ``p`` are ``first[p] .. first[p] + count[p] - 1``.
@@ -177,6 +178,7 @@ class KnowledgeGame:
         frontier_weight: int = 64,
         hull: HullGeometry | None = None,
         heuristic: str = "size",
+        initial: np.ndarray | None = None,
     ) -> None:
         if heuristic not in ("size", "distance"):
             raise ValueError(f"unknown frontier heuristic {heuristic!r} (size, distance)")
@@ -213,7 +215,7 @@ class KnowledgeGame:
         # root
         sysm = product.system
         nq, q0s = product.nq, np.asarray(product.dba.initial, np.int64)
-        init = np.unique(np.asarray(sysm.initial, np.int64))
+        init = np.unique(np.asarray(sysm.initial if initial is None else initial, np.int64))
         keys, obs = [], []
         for y in range(sysm.n_observations):
             cells = init[product.obs[init, y]]

@@ -34,6 +34,40 @@ def _auto_settings(system: FiniteSystem, knowledge: str, heuristic: str,
     return knowledge, heuristic, batch_fraction
 
 
+def _lookalike_pairs(system: FiniteSystem, k: int = 3) -> list[tuple[int, int]]:
+    """Up to ``k`` pairs of initial cells with the same possible observations, as far apart in
+    cell index as their group allows (the largest groups first)."""
+    groups: dict[bytes, list[int]] = {}
+    obs = np.asarray(system.observations, bool)
+    for x in np.unique(np.asarray(system.initial, np.int64)).tolist():
+        groups.setdefault(obs[x].tobytes(), []).append(x)
+    ranked = sorted((g for g in groups.values() if len(g) > 1), key=len, reverse=True)
+    return [(g[0], g[-1]) for g in ranked[:k]]
+
+
+def _refute_from_pairs(system, dba, product, deadline, progress, attempts):
+    """The exact game from two look-alike initial cells: fewer runs than from all of ``X^_0``,
+    so its loss is the system's loss (knowledge from a subset of the initial cells is a subset
+    of the knowledge from all). Each pair gets a slice of the remaining time; the report of the
+    first refutation, or ``None``."""
+    for pair in _lookalike_pairs(system):
+        now = time.perf_counter()
+        left = None if deadline is None else deadline - now
+        if left is not None and left < 1.0:
+            return None
+        share = 30.0 if left is None else min(30.0, left / 4)
+        verdict, _, report = run_knowledge_game(
+            system, dba, deadline=now + share, progress=progress, minimize=False,
+            product=product, initial=np.asarray(pair, np.int64),
+        )
+        attempts.append({"knowledge": "exact", "initial_cells": list(pair),
+                         **{k: report.get(k) for k in ("realizable", "positions", "stopped")}})
+        if verdict is False:
+            report["refuted_from_initial_cells"] = list(pair)
+            return report
+    return None
+
+
 def solve(
     system: FiniteSystem,
     formula: str,
@@ -116,11 +150,16 @@ def solve(
                                                       "stopped")})
         if geometry is None or verdict is not False:
             break
-        # the hull game is lost: that proves nothing, play the exact game
+        # the hull game is lost: that proves nothing. A loss is likely, so first try to refute
+        # cheaply from two initial cells that look alike, then play the exact game
         if progress:
             print("[knowledge] the hull game is lost (inconclusive): exact knowledge next",
                   file=sys.stderr)
         geometry = None
+        refuted = _refute_from_pairs(system, dba, product, deadline, progress, attempts)
+        if refuted is not None:
+            verdict, mealy, report = False, None, refuted
+            break
     report["product_seconds"] = round(t_product, 4)
     if len(attempts) > 1:
         report["attempts"] = attempts
