@@ -21,25 +21,35 @@ INF = np.int64(1) << 60
 
 
 @njit(cache=True)
-def _reach_good(n_pos, pos_ptr, pos_env, env_ptr, env_succ, win):
-    """Positions reachable from position 0 through environment nodes whose successors all
-    lie in ``win`` (the optimistic winning region), in BFS order."""
+def _reach(n_pos, pos_ptr, pos_env, env_ptr, env_succ, win, choice):
+    """Positions reachable from the root (BFS order): through ``choice[p]`` when ``choice`` is
+    given (the root's node is 0), else through every environment node of ``p`` whose
+    successors all lie in ``win`` (the optimistic winning region)."""
     seen = np.zeros(n_pos, np.bool_)
     order = np.empty(n_pos, np.int64)
     order[0] = 0
     seen[0] = True
     n = 1
     i = 0
+    follow = len(choice) > 0
+    one = np.zeros(1, np.int64)
     while i < n:
         p = order[i]
         i += 1
-        for j in range(pos_ptr[p], pos_ptr[p + 1]):
-            e = pos_env[j]
+        if follow:
+            one[0] = choice[p] if p else 0
+            nodes = one
+        else:
+            nodes = pos_env[pos_ptr[p] : pos_ptr[p + 1]]
+        for e in nodes:
+            if e < 0:
+                continue
             ok = True
-            for k in range(env_ptr[e], env_ptr[e + 1]):
-                if not win[env_succ[k]]:
-                    ok = False
-                    break
+            if not follow:
+                for k in range(env_ptr[e], env_ptr[e + 1]):
+                    if not win[env_succ[k]]:
+                        ok = False
+                        break
             if not ok:
                 continue
             for k in range(env_ptr[e], env_ptr[e + 1]):
@@ -48,30 +58,6 @@ def _reach_good(n_pos, pos_ptr, pos_env, env_ptr, env_succ, win):
                     seen[s] = True
                     order[n] = s
                     n += 1
-    return order[:n]
-
-
-@njit(cache=True)
-def _strategy_reach(n_pos, choice, env_ptr, env_succ):
-    """Positions reachable from the root under ``choice`` (BFS order)."""
-    seen = np.zeros(n_pos, np.bool_)
-    order = np.empty(n_pos, np.int64)
-    order[0] = 0
-    seen[0] = True
-    n = 1
-    i = 0
-    while i < n:
-        p = order[i]
-        i += 1
-        e = choice[p] if p else 0
-        if e < 0:
-            continue
-        for k in range(env_ptr[e], env_ptr[e + 1]):
-            s = env_succ[k]
-            if not seen[s]:
-                seen[s] = True
-                order[n] = s
-                n += 1
     return order[:n]
 
 
@@ -358,8 +344,9 @@ class KnowledgeGame:
     def good_frontier(self, win: np.ndarray) -> np.ndarray:
         """Frontier positions reachable from the root inside the optimistic winning region."""
         pos_ptr, pos_env, _, _, frontier = self.arrays()
-        order = _reach_good(
-            len(frontier), pos_ptr, pos_env, self.env_ptr.view(), self.env_succ.view(), win
+        order = _reach(
+            len(frontier), pos_ptr, pos_env, self.env_ptr.view(), self.env_succ.view(), win,
+            np.zeros(0, np.int64),
         )
         return order[frontier[order]]
 
@@ -385,9 +372,10 @@ class KnowledgeGame:
 
     def strategy_reach(self, choice: np.ndarray) -> np.ndarray:
         """Positions reachable from the root under ``choice`` (BFS order)."""
-        return _strategy_reach(
-            self.n_positions, np.asarray(choice, np.int64), self.env_ptr.view(),
-            self.env_succ.view(),
+        none = np.zeros(0, np.int64)
+        return _reach(
+            self.n_positions, none, none, self.env_ptr.view(), self.env_succ.view(),
+            np.zeros(0, np.bool_), np.asarray(choice, np.int64),
         )
 
     def greedy_children(self, p: int) -> np.ndarray:
