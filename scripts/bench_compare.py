@@ -1,27 +1,30 @@
-"""The full comparison study: every environment of the suite, several seeds, long training.
+"""The full comparison study, resumable and shardable (one record per environment, row and seed).
 
-    python scripts/bench_compare.py                      # budget "full" on every ABoCD env
-    python scripts/bench_compare.py --envs ABoCD-Tiles-v0 --timesteps 100000 --seeds 0,1,2
-    python scripts/bench_compare.py --ray auto             # the jobs as tasks on a Ray cluster
-    python scripts/bench_compare.py --update-docs        # also rewrite the table in
-                                                         # docs/comparison.md
+    python scripts/bench_compare.py                   # budget "full", Tiles and NoisyPosition
+    python scripts/bench_compare.py --envs ABoCD-Tiles-v0 --workers 2   # resumes where it stopped
+    python scripts/bench_compare.py --shard 0/2 ...   # this machine: every second run
+    python scripts/bench_compare.py --table-only --update-docs   # rebuild table and plots only
+    python scripts/bench_compare.py --ray auto        # the runs as tasks on a Ray cluster
 
-Within an environment the training runs (every variant and seed) and then the evaluations run
-in parallel worker processes (``--workers``, default one per core up to 4), or as Ray tasks on
-a cluster with ``--ray ADDRESS`` (``pip install 'abocd[ray]'``; Ray is imported only then).
-Each environment gets its own ``abocd compare`` run in ``OUT/<env id>/`` (cached, so an
-interrupted study resumes where it stopped). The combined Markdown table goes to
-``OUT/table.md``; with ``--update-docs`` it replaces the block between the markers
-``<!-- bench:table:begin -->`` and ``<!-- bench:table:end -->`` of ``docs/comparison.md``,
-and the trajectory pictures are copied to ``docs/img/`` (``comparison_trajectories.png``: the
-first environment with a certified controller).
+Every (environment, row, seed) run (train + evaluate deterministically and with sampled actions;
+the certified controller: synthesize once + evaluate) writes a small JSON record atomically to
+``--resume DIR`` (default ``docs/study``, committed): ``DIR/<env id>/<row>-seed<k>.json``. A
+rerun skips the runs whose record matches the current code and settings (their digest), refuses
+a corrupt or half-written record with a message and reruns it, so an interrupted study (killed,
+out of time) resumes with the next run. Trained models and synthesized controllers stay in
+``--scratch`` (default ``runs/study``, not committed). One progress line per finished run, with
+an ETA, goes to stderr.
+
+The table and plots are rebuilt from whatever records exist: ``DIR/<env id>/table.md``, a
+cost-curve plot ``DIR/<env id>/training_cost.png``, and with ``--update-docs`` the block between
+``<!-- bench:table:begin -->`` and ``<!-- bench:table:end -->`` of ``docs/comparison.md``. The
+table says how many of the planned runs are complete and marks every row with fewer seeds than
+planned.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -30,80 +33,66 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 BEGIN, END = "<!-- bench:table:begin -->", "<!-- bench:table:end -->"
-
-
-def suite_envs() -> list[str]:
-    """The registered ABoCD environment ids."""
-    import gymnasium as gym
-
-    import abocd_gym  # noqa: F401
-
-    return sorted(k for k in gym.registry if k.startswith("ABoCD-"))
+STUDY_ENVS = ("ABoCD-Tiles-v0", "ABoCD-NoisyPosition-v0")
 
 
 def main(argv: list[str] | None = None) -> int:
     from baselines.budgets import get_budget
-    from baselines.compare import run_compare
-    from baselines.table import markdown_table, unavailable_notes
+    from baselines.study import parse_shard, run_study
 
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    p.add_argument("--envs", help="comma-separated environment ids (default: the whole suite)")
+    p.add_argument("--envs", help=f"comma-separated environment ids (default: "
+                   f"{','.join(STUDY_ENVS)})")
     p.add_argument("--budget", default="full")
     p.add_argument("--timesteps", type=int)
     p.add_argument("--seeds", help="comma-separated training seeds")
     p.add_argument("--episodes", type=int)
     p.add_argument("--synthesis-timeout", type=float)
-    p.add_argument("--out", default="runs/bench", type=Path)
-    p.add_argument("--workers", type=int,
-                   help="worker processes per comparison: seeds and variants train in parallel "
-                   "(default: one per core, at most 4)")
-    p.add_argument("--ray", metavar="ADDRESS",
-                   help="run the training and evaluation jobs as Ray tasks on this cluster "
-                   "('local': start Ray here); needs pip install 'abocd[ray]'")
     p.add_argument("--policies", help="comma-separated PPO variants (default: the budget's; "
                    "'+shaping' after a name trains it with distance shaping)")
-    p.add_argument("--privileged", action="store_true", help="add the privileged PPO variant")
-    p.add_argument("--no-progress", action="store_true")
-    p.add_argument("--update-docs", action="store_true")
+    p.add_argument("--resume", "--out", dest="resume", default=ROOT / "docs" / "study", type=Path,
+                   metavar="DIR", help="the study directory of records (default docs/study)")
+    p.add_argument("--scratch", default=ROOT / "runs" / "study", type=Path, metavar="DIR",
+                   help="trained models, controllers, caches (not committed; default runs/study)")
+    p.add_argument("--shard", metavar="I/N", help="run only every N-th planned run, from I")
+    p.add_argument("--workers", type=int, default=1,
+                   help="worker processes, one run each (default 1)")
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="run the runs as Ray tasks on this cluster ('local': start Ray here); "
+                   "needs pip install 'abocd[ray]'")
+    p.add_argument("--table-only", action="store_true",
+                   help="run nothing: rebuild the table and plots from the records")
+    p.add_argument("--update-docs", action="store_true",
+                   help="also replace the table block of docs/comparison.md")
     args = p.parse_args(argv)
 
-    envs = args.envs.split(",") if args.envs else suite_envs()
+    envs = args.envs.split(",") if args.envs else list(STUDY_ENVS)
     seeds = [int(s) for s in args.seeds.split(",")] if args.seeds else None
     policies = args.policies.split(",") if args.policies else None
-    budget = get_budget(args.budget, timesteps=args.timesteps, seeds=seeds,
-                        episodes=args.episodes, synthesis_timeout_s=args.synthesis_timeout,
-                        policies=policies)
-    if args.privileged and "privileged" not in budget.policies:
-        budget = get_budget(args.budget, timesteps=budget.timesteps, seeds=budget.seeds,
-                            episodes=budget.episodes,
-                            synthesis_timeout_s=budget.synthesis_timeout_s,
-                            policies=(*budget.policies, "privileged"))
-    sections: list[str] = []
-    pictures: list[tuple[str, Path, bool]] = []
+    try:
+        budget = get_budget(args.budget, timesteps=args.timesteps, seeds=seeds,
+                            episodes=args.episodes, synthesis_timeout_s=args.synthesis_timeout,
+                            policies=policies)
+        parse_shard(args.shard)
+    except ValueError as err:
+        print(f"bench_compare: {err}", file=sys.stderr)
+        return 2
     t0 = time.perf_counter()
+    failed = 0
+    if not args.table_only:
+        for env_id in envs:
+            counts = run_study(env_id, budget, args.resume, scratch=args.scratch,
+                               workers=args.workers, shard_spec=args.shard, ray=args.ray)
+            failed += counts["failed"]
+            print(f"{env_id}: {counts}", file=sys.stderr)
+    from baselines.study_table import study_markdown, write_study_outputs
+
+    sections = []
     for env_id in envs:
-        out = args.out / env_id
-        result = run_compare(env_id, out, budget, progress=not args.no_progress,
-                             workers=args.workers, ray=args.ray)
-        s = result["settings"]
-        notes = "".join(f"\n- {n}" for n in unavailable_notes(result))
-        sections.append(
-            f"#### {env_id}\n\nBudget `{result['budget']}`: {s['episodes']} evaluation "
-            f"episodes (seeds {s['eval_seed']}..{s['eval_seed'] + s['episodes'] - 1}), "
-            f"satisfied = no violation and >= {s['k_cycles']} cycles; deterministic and "
-            f"sampled actions, with the 95 % Wilson interval pooled over all episodes of "
-            f"{len(s['seeds'])} training seed(s) in brackets and the range over seeds; "
-            f"{s['timesteps']:,} PPO steps per seed.\n\n{markdown_table(result)}\n{notes}\n"
-        )
-        if result["plots"]:
-            pictures.append((env_id, out / result["plots"]["trajectories"],
-                             result["policies"].get("certified", {}).get("available", False)))
+        write_study_outputs(env_id, budget, args.resume)
+        sections.append(study_markdown(env_id, budget, args.resume))
     table = "\n".join(sections)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "table.md").write_text(table)
-    (args.out / "bench.json").write_text(json.dumps(
-        {"envs": envs, "budget": budget.name, "wall_time_s": time.perf_counter() - t0}, indent=2))
-    print(f"wrote {args.out / 'table.md'} ({time.perf_counter() - t0:.0f} s)")
+    print(table)
     if args.update_docs:
         doc = ROOT / "docs" / "comparison.md"
         text = doc.read_text()
@@ -113,19 +102,9 @@ def main(argv: list[str] | None = None) -> int:
         head, rest = text.split(BEGIN, 1)
         _, tail = rest.split(END, 1)
         doc.write_text(f"{head}{BEGIN}\n{table}\n{END}{tail}")
-        img = ROOT / "docs" / "img"
-        img.mkdir(exist_ok=True)
-        for env_id, pic, _ in pictures:
-            shutil.copy(pic, img / f"comparison_trajectories_{env_id}.png")
-        # the picture the docs show: the first environment with a certified controller
-        chosen = next((p for p in pictures if p[2]), pictures[0] if pictures else None)
-        if chosen is not None:
-            shutil.copy(chosen[1], img / "comparison_trajectories.png")
-            lc = chosen[1].with_name("learning_curves.png")
-            if lc.exists():
-                shutil.copy(lc, img / "comparison_learning_curves.png")
-        print(f"updated {doc}")
-    return 0
+        print(f"updated {doc}", file=sys.stderr)
+    print(f"bench_compare: {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

@@ -1,0 +1,150 @@
+"""The resumable study (``scripts/bench_compare.py``): records, resume, refusal, the table."""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+import pytest
+
+from baselines.budgets import get_budget
+from baselines.study import (
+    RECORD_SCHEMA,
+    RecordError,
+    Run,
+    StudySettings,
+    parse_shard,
+    plan_runs,
+    read_record,
+    record_status,
+    remove_temporaries,
+    run_digest,
+    run_study,
+    shard,
+    write_atomic,
+)
+from baselines.study_table import study_markdown, study_result, throughput
+
+ENV = "ABoCD-PointTiles-v0"  # synthesizes in seconds
+
+
+def _budget(seeds: tuple[int, ...] = (0,)):  # noqa: ANN202
+    return get_budget("smoke", timesteps=256, seeds=seeds, episodes=3, policies=("mlp",),
+                      synthesis_timeout_s=30.0)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, dict[str, int]]:
+    root = tmp_path_factory.mktemp("study")
+    scratch = tmp_path_factory.mktemp("scratch")
+    counts = run_study(ENV, _budget(), root, scratch=scratch, workers=1, log=io.StringIO())
+    return root, scratch, counts
+
+
+def test_every_run_writes_a_record(study: tuple[Path, Path, dict[str, int]]) -> None:
+    root, _, counts = study
+    assert counts == {"planned": 3, "skipped": 0, "done": 3, "failed": 0}
+    names = sorted(p.name for p in (root / ENV).glob("*.json"))
+    assert names == ["certified-controller.json", "certified.json", "ppo-mlp-seed0.json",
+                     "random.json"]  # fmt: skip
+    rec = read_record(root / ENV / "ppo-mlp-seed0.json")
+    assert rec["schema"] == RECORD_SCHEMA and rec["seed"] == 0 and rec["variant"] == "mlp"
+    assert rec["hyper"]["n_epochs"] == 10
+    assert rec["training"]["timesteps"] >= 256 and rec["training"]["steps_per_s"] > 0
+    assert set(rec["eval"]) == {"deterministic", "stochastic"}
+    assert rec["eval"]["deterministic"]["episodes"] == 3
+    assert len(rec["load_avg"]["start"]) == 3 and rec["machine"]["cpus"] >= 1
+    assert rec["curve"]["timesteps"] == sorted(rec["curve"]["timesteps"])
+    assert "model.zip" not in json.dumps(rec)  # no weights, no paths to them
+    cert = read_record(root / ENV / "certified.json")
+    assert cert["eval"]["deterministic"]["violations"] == 0
+
+
+def test_resume_skips_finished_runs(study: tuple[Path, Path, dict[str, int]]) -> None:
+    root, scratch, _ = study
+    path = root / ENV / "ppo-mlp-seed0.json"
+    before = path.stat().st_mtime_ns
+    counts = run_study(ENV, _budget(), root, scratch=scratch, workers=1, log=io.StringIO())
+    assert counts == {"planned": 3, "skipped": 3, "done": 0, "failed": 0}
+    assert path.stat().st_mtime_ns == before
+
+
+def test_corrupt_record_is_refused_and_rerun(study: tuple[Path, Path, dict[str, int]]) -> None:
+    root, scratch, _ = study
+    path = root / ENV / "ppo-mlp-seed0.json"
+    good = path.read_text()
+    path.write_text(good[: len(good) // 2])  # a half-written record
+    with pytest.raises(RecordError, match="ppo-mlp-seed0.json: not valid JSON"):
+        read_record(path)
+    log = io.StringIO()
+    counts = run_study(ENV, _budget(), root, scratch=scratch, workers=1, log=log)
+    assert counts["done"] == 1 and counts["skipped"] == 2
+    assert "refusing" in log.getvalue() and "ppo-mlp-seed0.json" in log.getvalue()
+    assert read_record(path)["digest"] == json.loads(good)["digest"]
+
+
+def test_record_of_other_settings_is_stale(study: tuple[Path, Path, dict[str, int]]) -> None:
+    root, _, _ = study
+    run = Run(ENV, "learned", "mlp", 0)
+    s = StudySettings(_budget())
+    assert record_status(run, root, run_digest(run, s))[0] == "done"
+    other = StudySettings(get_budget("smoke", timesteps=300, seeds=(0,), episodes=3,
+                                     policies=("mlp",), synthesis_timeout_s=30.0))
+    status, msg = record_status(run, root, run_digest(run, other))
+    assert status == "stale" and "rerun" in msg
+
+
+def test_missing_keys_and_wrong_schema_are_refused(tmp_path: Path) -> None:
+    p = tmp_path / "x.json"
+    p.write_text(json.dumps({"schema": "something/else"}))
+    with pytest.raises(RecordError, match="not a study record"):
+        read_record(p)
+    p.write_text(json.dumps({"schema": RECORD_SCHEMA, "env_id": ENV}))
+    with pytest.raises(RecordError, match="missing"):
+        read_record(p)
+
+
+def test_table_marks_incomplete_rows(study: tuple[Path, Path, dict[str, int]]) -> None:
+    root, _, _ = study
+    planned = _budget(seeds=(0, 1))  # seed 1 never ran
+    res = study_result(ENV, planned, root)
+    assert res["runs_planned"] == 4 and res["runs_done"] == 3
+    row = res["policies"]["ppo-mlp"]
+    assert (row["seeds_done"], row["seeds_planned"]) == (1, 2)
+    md = study_markdown(ENV, planned, root)
+    assert "**3 of 4 planned runs complete**" in md
+    line = next(x for x in md.splitlines() if x.startswith("| ppo-mlp"))
+    assert "incomplete: 1 of 2" in line and "| 1 of 2 |" in line
+    cert = next(x for x in md.splitlines() if x.startswith("| certified"))
+    assert "incomplete" not in cert and "| 1 of 1 |" in cert
+    assert throughput(res)["planned_total_s"] > 0
+
+
+def test_table_says_not_run_yet(tmp_path: Path) -> None:
+    md = study_markdown(ENV, _budget(), tmp_path)
+    assert "**0 of 3 planned runs complete**" in md
+    assert "not run yet" in md
+
+
+def test_atomic_write_and_leftover_temporaries(tmp_path: Path) -> None:
+    path = tmp_path / ENV / "r.json"
+    write_atomic(path, {"a": 1})
+    assert json.loads(path.read_text()) == {"a": 1}
+    assert list(path.parent.glob(".*.tmp")) == []
+    junk = path.parent / ".r.json.123.tmp"
+    junk.write_text("{")
+    assert remove_temporaries(tmp_path) == [junk] and not junk.exists()
+
+
+def test_shards_partition_the_plan() -> None:
+    plan = plan_runs(ENV, get_budget("full"))
+    assert len(plan) == 2 + 9 * 5
+    parts = [shard(plan, i, 3) for i in range(3)]
+    assert sorted(r.name for p in parts for r in p) == sorted(r.name for r in plan)
+    # seed-major: every row gets its first seed before any row gets its second
+    assert [r.seed for r in plan[2:11]] == [0] * 9
+    assert parse_shard("1/3") == (1, 3) and parse_shard(None) == (0, 1)
+    for bad in ("3/3", "x", "1/0"):
+        with pytest.raises(ValueError, match="shard"):
+            parse_shard(bad)
