@@ -476,10 +476,14 @@ def run_study(
           f"already recorded, {len(todo)} to run in {workers} process(es)", file=log, flush=True)
     done = failed = 0
     t0 = time.perf_counter()
+    walls: dict[str, list[float]] = {}
+    left_rows = [j["run"].row for j in todo]
     for k, r in enumerate(_results(todo, workers, ray), 1):
+        left_rows.remove(r["name"].rsplit("-seed", 1)[0])
         if r["ok"]:
             done += 1
             rec = r["record"]
+            walls.setdefault(rec["row"], []).append(rec["wall_time_s"])
             tr = rec.get("training") or {}
             extra = (f", {tr['timesteps']:,} steps at {tr['steps_per_s']:,.0f} steps/s"
                      if tr.get("steps_per_s") else "")  # fmt: skip
@@ -490,12 +494,24 @@ def run_study(
             failed += 1
             line = f"{r['name']}: FAILED\n{r['error']}"
         el = time.perf_counter() - t0
-        left = len(todo) - k
-        eta = _fmt_s(el / k * left) if left else "0 s"
+        eta = _eta(left_rows, walls, workers)
         print(f"[{k}/{len(todo)}] {line}; {skipped + done} of {len(mine)} recorded; elapsed "
               f"{_fmt_s(el)}, ETA {eta}; load {os.getloadavg()[0]:.2f} "
               f"({_utc()})", file=log, flush=True)  # fmt: skip
     return {"planned": len(mine), "skipped": skipped, "done": done, "failed": failed}
+
+
+def _eta(rows: list[str], walls: dict[str, list[float]], workers: int) -> str:
+    """How long the runs of ``rows`` still take on ``workers`` processes: each at the mean wall
+    time of its row's finished runs (else of all finished training runs; else unknown)."""
+    trained = [w for row, ws in walls.items() if row.startswith("ppo-") for w in ws]
+    mean = {row: sum(ws) / len(ws) for row, ws in walls.items()}
+    if not rows:
+        return "0 s"
+    if not trained and any(row not in mean for row in rows):
+        return "unknown until a training run finishes"
+    default = sum(trained) / len(trained) if trained else 0.0
+    return _fmt_s(sum(mean.get(row, default) for row in rows) / max(1, workers))
 
 
 def _results(jobs: list[dict[str, Any]], workers: int, ray: str | None) -> Iterator[dict]:
