@@ -17,7 +17,8 @@ an ETA, goes to stderr.
 
 The table and plots are rebuilt from whatever records exist: ``DIR/<env id>/table.md``, a
 cost-curve plot ``DIR/<env id>/training_cost.png``, and with ``--update-docs`` the block between
-``<!-- bench:table:begin -->`` and ``<!-- bench:table:end -->`` of ``docs/comparison.md``. The
+``<!-- bench:table:begin -->`` and ``<!-- bench:table:end -->`` of ``docs/comparison.md`` and
+of ``README.md``. The
 table says how many of the planned runs are complete and marks every row with fewer seeds than
 planned.
 """
@@ -63,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--table-only", action="store_true",
                    help="run nothing: rebuild the table and plots from the records")
     p.add_argument("--update-docs", action="store_true",
-                   help="also replace the table block of docs/comparison.md")
+                   help="also replace the table block of docs/comparison.md and README.md")
     args = p.parse_args(argv)
 
     envs = args.envs.split(",") if args.envs else list(STUDY_ENVS)
@@ -94,15 +95,15 @@ def main(argv: list[str] | None = None) -> int:
     table = "\n".join(sections)
     print(table)
     if args.update_docs:
-        doc = ROOT / "docs" / "comparison.md"
-        text = doc.read_text()
-        if BEGIN not in text or END not in text:
-            print(f"{doc} lacks the markers {BEGIN} / {END}", file=sys.stderr)
-            return 1
-        head, rest = text.split(BEGIN, 1)
-        _, tail = rest.split(END, 1)
-        doc.write_text(f"{head}{BEGIN}\n{table}\n{END}{tail}")
-        print(f"updated {doc}", file=sys.stderr)
+        for doc in (ROOT / "docs" / "comparison.md", ROOT / "README.md"):
+            text = doc.read_text()
+            if BEGIN not in text or END not in text:
+                print(f"{doc} lacks the markers {BEGIN} / {END}", file=sys.stderr)
+                return 1
+            head, rest = text.split(BEGIN, 1)
+            _, tail = rest.split(END, 1)
+            doc.write_text(f"{head}{BEGIN}\n{table}\n{END}{tail}")
+            print(f"updated {doc}", file=sys.stderr)
     print(f"bench_compare: {time.perf_counter() - t0:.0f} s", file=sys.stderr)
     return 1 if failed else 0
 

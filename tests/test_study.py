@@ -148,3 +148,23 @@ def test_shards_partition_the_plan() -> None:
     for bad in ("3/3", "x", "1/0"):
         with pytest.raises(ValueError, match="shard"):
             parse_shard(bad)
+
+
+def test_script_rebuilds_the_table_only(study: tuple[Path, Path, dict[str, int]],
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    import importlib.util
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "bench_compare.py"
+    spec = importlib.util.spec_from_file_location("bench_compare", script)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    root, _, _ = study
+    args = ["--table-only", "--resume", str(root), "--envs", ENV, "--budget", "smoke",
+            "--timesteps", "256", "--seeds", "0,1", "--episodes", "3", "--policies", "mlp",
+            "--synthesis-timeout", "30"]  # fmt: skip
+    assert mod.main(args) == 0
+    assert "**3 of 4 planned runs complete**" in capsys.readouterr().out
+    assert (root / ENV / "table.md").read_text().count("incomplete: 1 of 2") == 1
+    assert (root / ENV / "training_cost.png").stat().st_size > 0
+    assert mod.main([*args, "--shard", "2/2"]) == 2  # a bad shard is a usage error
