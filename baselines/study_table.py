@@ -70,7 +70,9 @@ def study_result(
             rec = None
         by_row.setdefault(run.row, []).append((run, rec))
     rows: dict[str, Any] = {}
-    for name, entries in by_row.items():
+    order = sorted(by_row, key=lambda n: (n == "random", n != "certified"))  # stable otherwise
+    for name in order:
+        entries = by_row[name]
         kind = entries[0][0].kind
         done = [rec for _, rec in entries if rec is not None]
         privileged = any(rec.get("privileged") for rec in done) or name in (
@@ -150,6 +152,9 @@ def _label_rows(result: dict[str, Any]) -> list[list[str]]:
     for name, cells in zip(names, table_rows(result), strict=True):
         row = result["policies"][name]
         done, planned = row["seeds_done"], row["seeds_planned"]
+        if done == 0:
+            cells[1] = "not run yet"
+            cells[-1] = "-"
         if done < planned and done > 0:
             cells[0] += f" **(incomplete: {done} of {planned})**"
         cells.insert(1, f"{done} of {planned}")
