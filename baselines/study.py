@@ -431,7 +431,7 @@ def _json_default(o: Any) -> Any:
 # --- the driver --------------------------------------------------------------------------------
 
 
-def _fmt_s(seconds: float) -> str:
+def fmt_duration(seconds: float) -> str:
     seconds = max(0, int(seconds))
     h, m = divmod(seconds // 60, 60)
     return f"{h} h {m:02d} min" if h else f"{m} min {seconds % 60:02d} s"
@@ -496,7 +496,7 @@ def run_study(
         el = time.perf_counter() - t0
         eta = _eta(left_rows, walls, workers)
         print(f"[{k}/{len(todo)}] {line}; {skipped + done} of {len(mine)} recorded; elapsed "
-              f"{_fmt_s(el)}, ETA {eta}; load {os.getloadavg()[0]:.2f} "
+              f"{fmt_duration(el)}, ETA {eta}; load {os.getloadavg()[0]:.2f} "
               f"({_utc()})", file=log, flush=True)  # fmt: skip
     return {"planned": len(mine), "skipped": skipped, "done": done, "failed": failed}
 
@@ -511,7 +511,7 @@ def _eta(rows: list[str], walls: dict[str, list[float]], workers: int) -> str:
     if not trained and any(row not in mean for row in rows):
         return "unknown until a training run finishes"
     default = sum(trained) / len(trained) if trained else 0.0
-    return _fmt_s(sum(mean.get(row, default) for row in rows) / max(1, workers))
+    return fmt_duration(sum(mean.get(row, default) for row in rows) / max(1, workers))
 
 
 def _results(jobs: list[dict[str, Any]], workers: int, ray: str | None) -> Iterator[dict]:

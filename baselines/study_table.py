@@ -19,7 +19,7 @@ import numpy as np
 from baselines.budgets import Budget
 from baselines.eval_cache import metrics_like
 from baselines.harness import aggregate
-from baselines.study import StudySettings, load_records, plan_runs, run_digest
+from baselines.study import StudySettings, fmt_duration, load_records, plan_runs, run_digest
 from baselines.table import TABLE_HEADER, table_rows
 
 ROW_OBSERVATION = {
@@ -187,11 +187,11 @@ def study_markdown(env_id: str, budget: Budget, root: Path, workers: int = 2) ->
         lines += ["", f"Machine: `{m['host']}`, {m['cpus']} CPU cores shared with other jobs, "
                   f"runs at nice {m.get('nice')}; 1-minute load average {min(loads):.1f}-"
                   f"{max(loads):.1f} at the runs' starts and ends. Records from {first} to "
-                  f"{last}; the finished runs took {tp['recorded_run_s'] / 3600:.2f} h of run "
+                  f"{last}; the finished runs took {fmt_duration(tp['recorded_run_s'])} of run "
                   "wall time in all."]  # fmt: skip
         if tp["planned_total_s"] is not None:
             lines.append(f"At these speeds the whole plan takes about "
-                         f"{tp['planned_total_s'] / 3600:.1f} h on {workers} worker processes.")
+                         f"{fmt_duration(tp['planned_total_s'])} on {workers} worker processes.")
     if res["stale"]:
         lines += ["", f"Not counted (recorded with other code or settings): "
                   f"{', '.join(res['stale'])}."]
