@@ -48,7 +48,8 @@ BUDGETS: dict[str, Budget] = {
         episodes=200,
         synthesis_timeout_s=3600.0,
         policies=FULL_POLICIES,
-        description="about 2-3 hours per environment on 2 CPU cores (scripts/bench_compare.py)",
+        description="about 4 hours per environment in 2 worker processes at nice 19 on the "
+        "shared 2-core machine at load 2-5, measured (scripts/bench_compare.py, resumable)",
     ),
 }
 
