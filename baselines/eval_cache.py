@@ -6,12 +6,12 @@ import json
 from pathlib import Path
 from typing import Any
 
+from baselines.fingerprint import env_fingerprint
 from baselines.harness import (
     EvalMetrics,
     evaluate,
 )
 from baselines.ppo import (
-    code_digest,
     config_hash,
 )
 
@@ -31,7 +31,8 @@ def cached_eval(
     deterministic: bool = True,
 ) -> tuple[dict[str, Any], list[list[list[float]]]]:
     """The harness summary and recorded trajectories, from ``cache`` when the key matches."""
-    key = {**key, "env_code": code_digest("abocd_gym"), "harness": harness_digest(),
+    key = {**key, "env_fingerprint": env_fingerprint(env_id, env_kwargs or {}),
+           "harness": harness_digest(),
            "episodes": episodes, "seed": seed, "k_cycles": k_cycles,
            "env_kwargs": env_kwargs or {}, "record_positions": record_positions,
            "deterministic": deterministic}  # fmt: skip

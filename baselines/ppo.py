@@ -52,6 +52,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from baselines.fingerprint import env_fingerprint
 from baselines.harness import DEFAULT_K_CYCLES, accepting_visits, step_cost, step_violation
 
 POLICIES = ("mlp", "framestack", "lstm", "shielded", "privileged", "fullstate")
@@ -242,7 +243,9 @@ def training_config(
         "env_kwargs": env_kwargs or {},
         "hyper": hyper.to_dict(),
         "k_cycles": int(k_cycles),
-        "env_code": code_digest("abocd_gym"),
+        # what the environment does (baselines.fingerprint), not the package's source: an edit
+        # elsewhere in abocd_gym keeps trained policies and study records valid
+        "env_fingerprint": env_fingerprint(env_id, env_kwargs or {}),
     }
 
 
