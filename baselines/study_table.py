@@ -181,11 +181,13 @@ def study_markdown(env_id: str, budget: Budget, root: Path, workers: int = 2) ->
         "finished seeds only; a row marked *incomplete* is not the planned measurement.")
     if recs:
         m = recs[0]["machine"]
+        nices = sorted({r["machine"].get("nice") for r in recs}, key=str)
+        nice = "/".join(str(v) for v in nices)
         loads = [x for r in recs for x in (r["load_avg"]["start"][0], r["load_avg"]["end"][0])]
         first = min(r.get("started_utc", r["finished_utc"]) for r in recs)
         last = max(r["finished_utc"] for r in recs)
         lines += ["", f"Machine: `{m['host']}`, {m['cpus']} CPU cores shared with other jobs, "
-                  f"runs at nice {m.get('nice')}; 1-minute load average {min(loads):.1f}-"
+                  f"runs at nice {nice}; 1-minute load average {min(loads):.1f}-"
                   f"{max(loads):.1f} at the runs' starts and ends. Records from {first} to "
                   f"{last}; the finished runs took {fmt_duration(tp['recorded_run_s'])} of run "
                   "wall time in all."]  # fmt: skip
