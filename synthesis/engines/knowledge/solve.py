@@ -10,7 +10,7 @@ import numpy as np
 from synthesis.engines.knowledge.explore import run_knowledge_game
 from synthesis.engines.knowledge.hull import HullGeometry
 from synthesis.engines.knowledge.product import KnowledgeProduct
-from synthesis.engines.knowledge.tables import dba_tables
+from synthesis.engines.knowledge.tables import TableAutomaton, dba_tables
 from synthesis.engines.result import SynthesisResult
 from synthesis.finite_system import FiniteSystem
 from synthesis.resources import peak_rss_mib
@@ -45,7 +45,14 @@ def _lookalike_pairs(system: FiniteSystem, k: int = 3) -> list[tuple[int, int]]:
     return [(g[0], g[-1]) for g in ranked[:k]]
 
 
-def _refute_from_pairs(system, dba, product, deadline, progress, attempts):
+def _refute_from_pairs(
+    system: FiniteSystem,
+    dba: TableAutomaton,
+    product: KnowledgeProduct,
+    deadline: float | None,
+    progress: bool,
+    attempts: list[dict[str, object]],
+) -> dict[str, object] | None:
     """The exact game from two look-alike initial cells: fewer runs than from all of ``X^_0``,
     so its loss is the system's loss (knowledge from a subset of the initial cells is a subset
     of the knowledge from all). Each pair gets a slice of the remaining time; the report of the
