@@ -376,7 +376,7 @@ def run_compare(
 
         result["plots"] = plotting.write_all(result, trajectories, out, env_id, env_kwargs)
     result["wall_time_s"] = round(time.perf_counter() - t_start, 3)
-    (out / "compare.json").write_text(json.dumps(result, indent=2, default=_json_default) + "\n")
+    (out / "compare.json").write_text(json.dumps(result, indent=2, default=json_default) + "\n")
     console.print(render_table(result))
     for line in unavailable_notes(result):
         console.print(line)
@@ -408,15 +408,15 @@ def _versions() -> dict[str, str]:
             "sb3_contrib": sb3_contrib.__version__}  # fmt: skip
 
 
-def _json_default(o: Any) -> Any:
+def json_default(o: Any) -> Any:
+    """``json.dumps(default=...)`` for results: numpy scalars and arrays as numbers and lists,
+    anything else (paths, ...) as its string."""
     if isinstance(o, np.integer):
         return int(o)
     if isinstance(o, np.floating):
         return float(o)
     if isinstance(o, np.ndarray):
         return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
     return str(o)
 
 

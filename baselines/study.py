@@ -36,6 +36,7 @@ from typing import Any
 
 from baselines.budgets import Budget
 from baselines.certified import _certified_config
+from baselines.compare import json_default
 from baselines.eval_cache import cached_eval, harness_digest
 from baselines.harness import DEFAULT_K_CYCLES
 from baselines.ppo import (
@@ -216,7 +217,7 @@ def write_atomic(path: Path, doc: dict[str, Any]) -> None:
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         with tmp.open("w") as f:
-            f.write(json.dumps(doc, indent=1, default=_json_default) + "\n")
+            f.write(json.dumps(doc, indent=1, default=json_default) + "\n")
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -414,18 +415,6 @@ def _versions() -> dict[str, str]:
     return {"python": platform.python_version(), "gymnasium": gymnasium.__version__,
             "stable_baselines3": stable_baselines3.__version__,
             "sb3_contrib": sb3_contrib.__version__, "torch": torch.__version__}  # fmt: skip
-
-
-def _json_default(o: Any) -> Any:
-    import numpy as np
-
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return str(o)
 
 
 # --- the driver --------------------------------------------------------------------------------
