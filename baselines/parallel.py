@@ -7,10 +7,14 @@ cluster (``ray`` is an optional extra, ``pip install abocd[ray]``, imported only
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 Job = dict[str, Any]
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+"""The checkout a remote Ray cluster receives as its tasks' working directory."""
+RAY_EXCLUDES = [".venv/", "runs/", ".git/", "**/__pycache__/"]
 
 
 def run_jobs(
@@ -37,7 +41,25 @@ def run_jobs(
 def ray_jobs(
     fn: Callable[..., dict[str, Any]], jobs: list[Job], address: str, console: Any, label: str
 ) -> list[dict[str, Any]]:
-    """The jobs as Ray tasks (one CPU each) on the cluster at ``address``, results in order."""
+    """The jobs as Ray tasks (one CPU each) on the cluster at ``address``, results in order.
+
+    Every task writes to the paths in its job, so on a cluster of several machines the jobs'
+    directories must be on a filesystem all of them share (``abocd compare --ray``);
+    :func:`baselines.study.run_study` instead has its records sent back and written here."""
+    results: dict[int, dict[str, Any]] = {}
+    for k, r in ray_completed(fn, jobs, address, console, label):
+        results[k] = r
+    return [results[k] for k in range(len(jobs))]
+
+
+def ray_completed(
+    fn: Callable[..., dict[str, Any]], jobs: list[Job], address: str, console: Any, label: str
+) -> Iterator[tuple[int, dict[str, Any]]]:
+    """``(index, fn(jobs[index]))`` for the jobs run as Ray tasks (one CPU each) on the cluster
+    at ``address`` (``"local"``: start Ray on this machine), in the order the tasks finish.
+
+    On a remote cluster the tasks run in a copy of this project (Ray's ``working_dir``, without
+    ``.venv``, ``runs`` and ``.git``); its nodes need the same Python packages installed."""
     try:
         import ray
     except ImportError:
@@ -45,11 +67,19 @@ def ray_jobs(
             "--ray needs Ray: pip install 'abocd[ray]' (an optional extra)"
         ) from None
     if not ray.is_initialized():
-        ray.init(address=None if address == "local" else address, log_to_driver=False)
+        if address == "local":
+            ray.init(log_to_driver=False)
+        else:
+            ray.init(address=address, log_to_driver=False, runtime_env={
+                "working_dir": str(PROJECT_ROOT), "excludes": RAY_EXCLUDES})  # fmt: skip
     task = ray.remote(num_cpus=1)(fn)
-    refs = [task.remote(j) for j in jobs]
-    console.print(f"{label}: {len(refs)} Ray tasks on {address}")
-    return list(ray.get(refs))
+    index = {task.remote(j): k for k, j in enumerate(jobs)}
+    console.print(f"{label}: {len(index)} Ray tasks on {address}")
+    pending = list(index)
+    while pending:
+        done, pending = ray.wait(pending, num_returns=1)
+        for ref in done:
+            yield index[ref], ray.get(ref)
 
 
 def _process_jobs(

@@ -23,7 +23,6 @@ import hashlib
 import json
 import os
 import platform
-import shutil
 import socket
 import sys
 import time
@@ -213,11 +212,17 @@ def record_status(run: Run, root: Path, digest: str) -> tuple[str, str]:
 def write_atomic(path: Path, doc: dict[str, Any]) -> None:
     """``doc`` as JSON at ``path``: written to a temporary file beside it, then renamed, so a
     reader never sees half a record."""
+    write_bytes_atomic(path, (json.dumps(doc, indent=1, default=json_default) + "\n").encode())
+
+
+def write_bytes_atomic(path: Path, data: bytes) -> None:
+    """``data`` at ``path`` through a temporary file beside it and a rename."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        with tmp.open("w") as f:
-            f.write(json.dumps(doc, indent=1, default=json_default) + "\n")
+        with tmp.open("wb") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -288,21 +293,43 @@ def _curve(log_path: Path) -> dict[str, list[float]]:
 
 
 def execute(job: dict[str, Any]) -> dict[str, Any]:
-    """One run (in a worker process): train/synthesize, evaluate, write the record. Returns
-    ``{"name", "ok", "record" | "error"}``; failures write no record."""
+    """One run (in a worker process or a Ray task): train/synthesize, evaluate, write the record.
+    Returns ``{"name", "ok", "record" | "error"}``; failures write no record. With
+    ``job["send_back"]`` (Ray) nothing is written here: the result also carries ``files``, the
+    record's companion files by name, and the driver stores both (:func:`store_run`)."""
     run: Run = job["run"]
     s: StudySettings = job["settings"]
+    root = Path(job["root"])
     try:
         import torch
 
         torch.set_num_threads(1)
-        doc = _execute(run, s, Path(job["root"]), Path(job["scratch"]), job["digest"])
+        doc, files = _execute(run, s, Path(job["scratch"]).resolve(), job["digest"])
+        if not job.get("send_back"):
+            store_run(root, run, doc, files)
     except Exception:  # noqa: BLE001 - reported by the driver, the run stays to do
         return {"name": run.name, "ok": False, "error": traceback.format_exc(limit=6)}
-    return {"name": run.name, "ok": True, "record": doc}
+    out = {"name": run.name, "ok": True, "record": doc}
+    if job.get("send_back"):
+        out["files"] = files
+    return out
 
 
-def _execute(run: Run, s: StudySettings, root: Path, scratch: Path, digest: str) -> dict:
+def store_run(root: Path, run: Run, doc: dict[str, Any], files: dict[str, bytes]) -> None:
+    """Write a finished run under ``root``: its companion ``files`` (the controller copy) first,
+    each atomically, then the record itself, so that a record never names a missing file."""
+    folder = Path(root) / run.env_id
+    for name, data in files.items():
+        if Path(name).name != name:
+            raise ValueError(f"{run.name}: refusing a companion file path {name!r}")
+        write_bytes_atomic(folder / name, data)
+    write_atomic(run.record_path(root), doc)
+
+
+def _execute(run: Run, s: StudySettings, scratch: Path, digest: str
+             ) -> tuple[dict[str, Any], dict[str, bytes]]:
+    """The run itself: its record and its companion files (by name), nothing written to the
+    study directory."""
     t0 = time.perf_counter()
     load0 = list(os.getloadavg())
     started = _utc()
@@ -317,6 +344,7 @@ def _execute(run: Run, s: StudySettings, root: Path, scratch: Path, digest: str)
                                         "timesteps": s.budget.timesteps}}  # fmt: skip
     traj_n = 3 if run.seed in (None, s.budget.seeds[0]) else 0
     evals: dict[str, Any] = {}
+    files: dict[str, bytes] = {}
     if run.kind == "learned":
         assert run.variant is not None and run.seed is not None
         from baselines.ppo import load_learned, train_ppo
@@ -365,10 +393,8 @@ def _execute(run: Run, s: StudySettings, root: Path, scratch: Path, digest: str)
             doc["synthesis"].update(controller_bytes=size,
                                     controller_sha256=hashlib.sha256(path.read_bytes()).hexdigest())
             if size <= CONTROLLER_COMMIT_LIMIT:
-                dest = root / run.env_id / CONTROLLER_FILE
-                dest.parent.mkdir(parents=True, exist_ok=True)
-                shutil.copyfile(path, dest)
-                doc["synthesis"]["controller_file"] = dest.name
+                files[CONTROLLER_FILE] = path.read_bytes()
+                doc["synthesis"]["controller_file"] = CONTROLLER_FILE
             key = {"policy": "certified", "controller": doc["synthesis"]["controller_sha256"]}
             summary, trajs = cached_eval(
                 base / "certified" / "eval.json", key,
@@ -385,8 +411,7 @@ def _execute(run: Run, s: StudySettings, root: Path, scratch: Path, digest: str)
     doc.update(eval=evals, wall_time_s=round(time.perf_counter() - t0, 3),
                load_avg={"start": load0, "end": list(os.getloadavg())}, machine=machine(),
                started_utc=started, finished_utc=_utc(), versions=_versions())
-    write_atomic(run.record_path(root), doc)
-    return doc
+    return doc, files
 
 
 def _rounded(trajs: list[list[list[float]]]) -> list[list[list[float]]]:
@@ -510,9 +535,19 @@ def _results(jobs: list[dict[str, Any]], workers: int, ray: str | None) -> Itera
     if ray is not None:
         from rich.console import Console
 
-        from baselines.parallel import ray_jobs
+        from baselines.parallel import ray_completed
 
-        yield from ray_jobs(execute, jobs, ray, Console(stderr=True), "study")
+        remote = ray != "local"  # another machine's disk: results come back, stored here
+        sent = [{**j, "send_back": True,
+                 "scratch": "runs/study" if remote else j["scratch"]} for j in jobs]  # fmt: skip
+        for k, r in ray_completed(execute, sent, ray, Console(stderr=True), "study"):
+            if r["ok"]:
+                try:
+                    store_run(Path(jobs[k]["root"]), jobs[k]["run"], r["record"],
+                              r.pop("files", {}))  # fmt: skip
+                except Exception:  # noqa: BLE001 - the run stays to do, the study goes on
+                    r = {"name": r["name"], "ok": False, "error": traceback.format_exc(limit=4)}
+            yield r
         return
     if workers <= 1:
         for j in jobs:

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import pytest
+from fake_ray import FakeRay
 
 from baselines.budgets import get_budget
 from baselines.study import (
@@ -168,3 +169,43 @@ def test_script_rebuilds_the_table_only(study: tuple[Path, Path, dict[str, int]]
     assert (root / ENV / "table.md").read_text().count("incomplete: 1 of 2") == 1
     assert (root / ENV / "training_cost.png").stat().st_size > 0
     assert mod.main([*args, "--shard", "2/2"]) == 2  # a bad shard is a usage error
+
+
+def test_ray_results_come_back_and_the_driver_writes_them(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import sys
+
+    import baselines.parallel
+
+    node = tmp_path / "node"
+    node.mkdir()
+    fake = FakeRay(node)
+    monkeypatch.setitem(sys.modules, "ray", fake)
+    root, log = tmp_path / "study", io.StringIO()
+    counts = run_study(ENV, _budget(), root, scratch=tmp_path / "driver-scratch",
+                       ray="ray://head:10001", log=log)  # fmt: skip
+    assert counts == {"planned": 3, "skipped": 0, "done": 3, "failed": 0}
+    init = fake.inits[0]
+    assert init["address"] == "ray://head:10001"
+    assert init["runtime_env"]["working_dir"] == str(baselines.parallel.PROJECT_ROOT)
+    assert ".venv/" in init["runtime_env"]["excludes"]
+    # the driver wrote every record and the controller copy; the "remote" tasks wrote none
+    names = sorted(p.name for p in (root / ENV).glob("*.json"))
+    assert names == ["certified-controller.json", "certified.json", "ppo-mlp-seed0.json",
+                     "random.json"]  # fmt: skip
+    assert not list(node.rglob("ppo-mlp-seed0.json")) and not list(node.rglob("certified.json"))
+    assert (node / "runs" / "study" / ENV / "ppo" / "mlp" / "seed0").is_dir()  # node's scratch
+    assert not (tmp_path / "driver-scratch").exists()
+    cert = read_record(root / ENV / "certified.json")
+    ctrl = (root / ENV / "certified-controller.json").read_bytes()
+    assert cert["synthesis"]["controller_file"] == "certified-controller.json"
+    import hashlib
+
+    assert hashlib.sha256(ctrl).hexdigest() == cert["synthesis"]["controller_sha256"]
+    lines = [ln for ln in log.getvalue().splitlines() if ln.startswith("[")]
+    assert len(lines) == 3 and lines[-1].startswith("[3/3]")
+    # a rerun finds them all
+    again = run_study(ENV, _budget(), root, scratch=tmp_path / "s2", ray="ray://head:10001",
+                      log=io.StringIO())  # fmt: skip
+    assert again["skipped"] == 3 and again["done"] == 0
