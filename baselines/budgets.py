@@ -10,8 +10,9 @@ from baselines.ppo import split_variant
 DEMO_POLICIES = ("fullstate", "mlp", "framestack", "lstm", "shielded")
 """The demo's learned rows: the sanity row, the colour-only variants and the shielded one."""
 FULL_POLICIES = ("fullstate", "mlp", "framestack", "lstm", "mlp+shaping", "framestack+shaping",
-                 "lstm+shaping", "shielded", "privileged")
-"""The study's learned rows: every variant, the colour-only ones with and without shaping."""
+                 "lstm+shaping", "shielded", "privileged", "fullstate+shaping")
+"""The study's learned rows: every variant, the colour-only ones with and without shaping, and
+the sanity row both ways (the shaped colour-only rows' own full-state reference)."""
 
 
 DEMO_TIMESTEPS = 75_000

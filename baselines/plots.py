@@ -18,7 +18,8 @@ _COLOURS = {"certified": "black", "random": "tab:gray", "ppo-mlp": "tab:blue",
             "ppo-framestack": "tab:orange", "ppo-lstm": "tab:green",
             "ppo-privileged": "tab:purple", "ppo-fullstate": "tab:brown",
             "ppo-shielded": "tab:red", "ppo-mlp+shaping": "tab:cyan",
-            "ppo-framestack+shaping": "gold", "ppo-lstm+shaping": "tab:olive"}  # fmt: skip
+            "ppo-framestack+shaping": "gold", "ppo-lstm+shaping": "tab:olive",
+            "ppo-fullstate+shaping": "tab:pink"}  # fmt: skip
 
 
 def _pyplot() -> Any:
