@@ -31,16 +31,27 @@ def _source(module: str) -> bytes:
 
 
 def env_fingerprint(env_id: str, env_kwargs: dict[str, Any] | None = None) -> str:
-    """A short SHA-256 of the behaviour of ``gym.make(env_id, **env_kwargs)`` (module docstring)."""
+    """A short SHA-256 of the behaviour of ``gym.make(env_id, **env_kwargs)`` (module docstring),
+    computed once per process and arguments (a study's table keys every record with it)."""
+    key = (env_id, json.dumps(env_kwargs or {}, sort_keys=True, default=str))
+    if key not in _SEEN:
+        _SEEN[key] = _fingerprint(env_id, key[1], env_kwargs or {})
+    return _SEEN[key]
+
+
+_SEEN: dict[tuple[str, str], str] = {}
+
+
+def _fingerprint(env_id: str, kwargs_json: str, env_kwargs: dict[str, Any]) -> str:
     import gymnasium as gym
 
     import abocd_gym  # noqa: F401  (registers the ids)
 
     h = hashlib.sha256()
     h.update(f"v{FINGERPRINT_VERSION}:{env_id}:".encode())
-    h.update(json.dumps(env_kwargs or {}, sort_keys=True, default=str).encode())
+    h.update(kwargs_json.encode())
     h.update(_source("abocd_gym.wrappers"))
-    env = gym.make(env_id, **(env_kwargs or {}))
+    env = gym.make(env_id, **env_kwargs)
     try:
         h.update(repr(env.observation_space).encode())
         h.update(repr(env.action_space).encode())
