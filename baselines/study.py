@@ -55,6 +55,9 @@ CONTROLLER_COMMIT_LIMIT = 1_000_000
 CURVE_POINTS = 40
 CONTROLLER_FILE = "certified-controller.json"
 """The committed copy of a small controller file, beside the records (not a record)."""
+SCRATCH = Path("runs/study")
+"""The default scratch directory (models, controllers, caches; not committed), relative to the
+working directory: the checkout here, the shipped copy on a remote Ray node."""
 
 
 class RecordError(ValueError):
@@ -389,11 +392,11 @@ def _execute(run: Run, s: StudySettings, scratch: Path, digest: str
             doc.update(available=False, reason=cert.reason)
         else:
             path = cert.path
-            size = path.stat().st_size
-            doc["synthesis"].update(controller_bytes=size,
-                                    controller_sha256=hashlib.sha256(path.read_bytes()).hexdigest())
-            if size <= CONTROLLER_COMMIT_LIMIT:
-                files[CONTROLLER_FILE] = path.read_bytes()
+            data = path.read_bytes()
+            doc["synthesis"].update(controller_bytes=len(data),
+                                    controller_sha256=hashlib.sha256(data).hexdigest())
+            if len(data) <= CONTROLLER_COMMIT_LIMIT:
+                files[CONTROLLER_FILE] = data
                 doc["synthesis"]["controller_file"] = CONTROLLER_FILE
             key = {"policy": "certified", "controller": doc["synthesis"]["controller_sha256"]}
             summary, trajs = cached_eval(
@@ -456,7 +459,7 @@ def run_study(
     budget: Budget,
     root: Path,
     *,
-    scratch: Path = Path("runs/study"),
+    scratch: Path = SCRATCH,
     workers: int = 1,
     shard_spec: str | None = None,
     eval_seed: int = 10_000,
@@ -539,7 +542,7 @@ def _results(jobs: list[dict[str, Any]], workers: int, ray: str | None) -> Itera
 
         remote = ray != "local"  # another machine's disk: results come back, stored here
         sent = [{**j, "send_back": True,
-                 "scratch": "runs/study" if remote else j["scratch"]} for j in jobs]  # fmt: skip
+                 "scratch": str(SCRATCH) if remote else j["scratch"]} for j in jobs]  # fmt: skip
         for k, r in ray_completed(execute, sent, ray, Console(stderr=True), "study"):
             if r["ok"]:
                 try:

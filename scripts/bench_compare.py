@@ -39,7 +39,7 @@ STUDY_ENVS = ("ABoCD-Tiles-v0", "ABoCD-NoisyPosition-v0")
 
 def main(argv: list[str] | None = None) -> int:
     from baselines.budgets import get_budget
-    from baselines.study import parse_shard, run_study
+    from baselines.study import SCRATCH, parse_shard, run_study
 
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--envs", help=f"comma-separated environment ids (default: "
@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
                    "'+shaping' after a name trains it with distance shaping)")
     p.add_argument("--resume", "--out", dest="resume", default=ROOT / "docs" / "study", type=Path,
                    metavar="DIR", help="the study directory of records (default docs/study)")
-    p.add_argument("--scratch", default=ROOT / "runs" / "study", type=Path, metavar="DIR",
+    p.add_argument("--scratch", default=ROOT / SCRATCH, type=Path, metavar="DIR",
                    help="trained models, controllers, caches (not committed; default runs/study)")
     p.add_argument("--shard", metavar="I/N", help="run only every N-th planned run, from I")
     p.add_argument("--workers", type=int, default=1,
