@@ -44,7 +44,8 @@ def ray_jobs(
     """The jobs as Ray tasks (one CPU each) on the cluster at ``address``, results in order.
 
     Every task writes to the paths in its job, so on a cluster of several machines the jobs'
-    directories must be on a filesystem all of them share (``run_compare(..., ray=...)``);
+    directories must be on a filesystem all of them share (``run_compare(..., ray=...)``,
+    ``abocd compare --ray``);
     :func:`baselines.study.run_study` instead has its records sent back and written there."""
     results = dict(ray_completed(fn, jobs, address, console, label))
     return [results[k] for k in range(len(jobs))]

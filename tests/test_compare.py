@@ -133,3 +133,24 @@ def test_compare_relative_out_outside_the_repository(tmp_path: Path, monkeypatch
     assert doc["policies"]["certified"]["available"], doc["policies"]["certified"]
     bad = [*argv[:-2], "--out", "rel/bad", "--controller", "missing.json"]
     assert main(bad) == 1
+
+
+def test_compare_cli_runs_its_jobs_as_ray_tasks(tmp_path: Path, monkeypatch) -> None:
+    """``abocd compare --ray ADDRESS`` hands training and evaluation to Ray (here a stand-in
+    whose tasks run in another working directory) and still writes the whole compare.json."""
+    import sys
+
+    from fake_ray import FakeRay
+
+    node = tmp_path / "node"
+    node.mkdir()
+    fake = FakeRay(node)
+    monkeypatch.setitem(sys.modules, "ray", fake)
+    out = tmp_path / "out"
+    argv = ["compare", SMALL, "--budget", "smoke", "--timesteps", "64", "--seeds", "0",
+            "--episodes", "2", "--policies", "mlp", "--no-plots", "--no-progress",
+            "--no-certified", "--out", str(out), "--ray", "local"]
+    assert main(argv) == 0
+    assert fake.inits and len(fake._done) >= 2, "training and evaluation did not go through Ray"
+    doc = json.loads((out / "compare.json").read_text())
+    assert doc["policies"]["ppo-mlp"]["episodes"] == 2

@@ -79,6 +79,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--workers", type=int, metavar="N",
                    help="processes for training and evaluation (default: one per core, <= 4)")
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="run training and evaluation as Ray tasks on this cluster ('local': "
+                   "start Ray here; pip install 'abocd[ray]'). The tasks pass model paths under "
+                   "--out, so the nodes of a remote cluster need --out on a shared filesystem")
     p.set_defaults(func=handler)
 
 
@@ -113,6 +117,7 @@ def handler(args: argparse.Namespace) -> int:
             progress=not args.quiet,
             plots=not args.no_plots,
             workers=args.workers,
+            ray=args.ray,
         )
     except ValueError as err:
         print(f"abocd compare: {err}")
