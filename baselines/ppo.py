@@ -22,12 +22,14 @@ never sees the automaton state of the true run or its position, only colours.
 
 Hyperparameters: one setting per algorithm (:func:`default_hyper`), used unchanged for every
 variant at the same budget: PPO (and MaskablePPO) with stable-baselines3's defaults (batch 64,
-10 epochs, ``ent_coef`` 0, 2,048 samples per rollout) over 4 environments (``n_steps`` 512),
-chosen by the recorded sweep on the full-state task in ``docs/ppo_sweep.json``
-(``scripts/sweep_ppo.py``; the former setting and the one-environment defaults learned nothing
-there); RecurrentPPO (not swept) with sb3-contrib's ``n_steps`` 128 on 4 environments, one
+10 epochs, 2,048 samples per rollout) over 4 environments (``n_steps`` 512) and an entropy
+bonus ``ent_coef`` 0.03, chosen by the recorded sweep on the full-state task in
+``docs/ppo_sweep.json`` (``scripts/sweep_ppo.py``, 5 seeds on each of ``ABoCD-Tiles-v0`` and
+``ABoCD-NoisyPosition-v0``: ``ent_coef`` 0.03 learned on 10 of 10 runs, 0.01 on 4 and 0, the
+earlier setting, on 4; the former setting and the one-environment defaults learned nothing on
+one seed); RecurrentPPO (not swept) with sb3-contrib's ``n_steps`` 128 on 4 environments, one
 full-rollout minibatch of 512 and 4 epochs (sb3-contrib's batch 128 x 10 epochs ran 7x slower
-on this machine, too slow for the demo), ``ent_coef`` 0.
+on this machine, too slow for the demo), and the same ``ent_coef``.
 
 Training logs every training episode (return, violations, accepting visits, satisfaction) to
 ``training_log.csv`` so that the violations that happen *during* training can be compared with
@@ -92,8 +94,10 @@ class UntrustedModelError(ValueError):
 @dataclass(frozen=True)
 class Hyper:
     """Hyperparameters of one PPO variant; the defaults are the setting chosen by the sweep in
-    ``docs/ppo_sweep.json``: stable-baselines3's PPO defaults (batch 64, 10 epochs, ``ent_coef``
-    0, 2,048 samples per rollout) with the rollout spread over 4 environments."""
+    ``docs/ppo_sweep.json`` (``sb3-default-4env-ent0.03``): stable-baselines3's PPO defaults
+    (batch 64, 10 epochs, 2,048 samples per rollout) with the rollout spread over 4
+    environments and an entropy bonus of 0.03 (without one, half of the full-state runs
+    collapsed to circling before they saw a rewarded cycle)."""
 
     n_envs: int = 4
     n_steps: int = 512
@@ -102,7 +106,7 @@ class Hyper:
     learning_rate: float = 3e-4
     gamma: float = 0.99
     gae_lambda: float = 0.95
-    ent_coef: float = 0.0
+    ent_coef: float = 0.03
     net_arch: tuple[int, ...] = (64, 64)
     n_stack: int = 8
     lstm_hidden: int = 64

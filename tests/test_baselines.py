@@ -64,7 +64,8 @@ def test_variants_and_hyperparameters() -> None:
 
     ppo = [default_hyper(p) for p in ("mlp", "framestack", "shielded", "fullstate")]
     assert all(h == ppo[0] for h in ppo)
-    assert (ppo[0].batch_size, ppo[0].n_epochs, ppo[0].ent_coef) == (64, 10, 0.0)
+    assert (ppo[0].batch_size, ppo[0].n_epochs, ppo[0].ent_coef) == (64, 10, 0.03)
+    assert default_hyper("lstm").ent_coef == 0.03  # one entropy bonus for every variant
     assert {"fullstate", "privileged"} == set(PRIVILEGED)
     assert split_variant("mlp+shaping") == ("mlp", True)
     assert training_env_kwargs("mlp+shaping", {"epsilon": 0.1}) == {
