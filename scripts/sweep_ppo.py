@@ -97,19 +97,15 @@ def sweep_run(job: dict[str, Any]) -> dict[str, Any]:
 
 def study_rows(study: Path, envs: list[str]) -> dict[str, dict[str, Any]]:
     """The study's ``ppo-fullstate`` records as sweep runs, keyed like :func:`run_key`."""
-    from baselines.ppo import Hyper
-
-    names = {json.dumps(v, sort_keys=True): k for k, v in SETTINGS.items()}
     out: dict[str, dict[str, Any]] = {}
     for env_id in envs:
         for path in sorted((study / env_id).glob("ppo-fullstate-seed*.json")):
             doc = json.loads(path.read_text())
             hyper = doc["hyper"]
-            diff = {k: hyper[k] for k in ("n_envs", "n_steps", "batch_size", "n_epochs",
-                                          "ent_coef") if k in hyper}  # fmt: skip
-            extra = {k: v for k, v in hyper.items()
-                     if k not in diff and Hyper().to_dict().get(k) != v}  # fmt: skip
-            setting = names.get(json.dumps({**diff, **extra}, sort_keys=True))
+            # the most specific setting whose every listed value the record has
+            matches = [n for n, kv in SETTINGS.items()
+                       if all(hyper.get(k) == v for k, v in kv.items())]  # fmt: skip
+            setting = max(matches, key=lambda n: len(SETTINGS[n]), default=None)
             if setting is None:
                 continue
             det = doc["eval"]["deterministic"]
