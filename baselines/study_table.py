@@ -20,6 +20,7 @@ from baselines.budgets import Budget
 from baselines.eval_cache import metrics_like
 from baselines.harness import aggregate
 from baselines.study import StudySettings, fmt_duration, load_records, plan_runs, run_digest
+from baselines.study_stats import compare_rows, comparisons_markdown
 from baselines.table import TABLE_HEADER, table_rows
 
 ROW_OBSERVATION = {
@@ -203,6 +204,9 @@ def study_markdown(env_id: str, budget: Budget, root: Path, workers: int = 2) ->
     lines += ["", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for cells in _label_rows(res):
         lines.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
+    comps = compare_rows(res)
+    if comps:
+        lines += ["", comparisons_markdown(comps).rstrip("\n")]
     lines += ["", "Throughput (from the study's own runs): ", "",
               "| row | runs | training steps/s | wall time per run | load avg. |",
               "|---|---|---|---|---|"]

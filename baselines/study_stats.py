@@ -1,0 +1,122 @@
+"""Seed-level tests for the study: does a row learn on more training seeds than another?
+
+The unit of replication of a learned row is its training seed: the evaluation episodes of one
+trained policy are not independent draws of "what PPO learns", so a test over the pooled
+episodes would overstate the evidence (with 200 episodes per seed, one lucky seed looks like
+200 successes). Here every training seed counts once: a seed *learned* when its deterministic
+satisfaction rate is at least :data:`LEARNED_AT`, and two rows are compared by Fisher's exact
+test (``scipy.stats.fisher_exact``, two-sided) on their learned / not-learned seed counts.
+
+With 5 seeds against 5 the smallest two-sided p-value there is is 2/252 (about 0.008): five
+of five against none of five. With fewer seeds a difference cannot reach p < 0.05 at all
+(4 against 4: 2/70, about 0.029; 3 against 3: 0.1), which is why the study plans 5 seeds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+LEARNED_AT = 0.9
+"""A training seed *learned* the task when its deterministic satisfaction rate reaches this."""
+
+REFERENCE = "ppo-fullstate"
+"""The sanity row every colour-only row is compared with (same PPO, same budget, true state)."""
+
+
+@dataclass(frozen=True)
+class SeedComparison:
+    """``row`` against ``reference``: learned seeds of each and Fisher's exact p (two-sided)."""
+
+    row: str
+    reference: str
+    learned: int
+    seeds: int
+    reference_learned: int
+    reference_seeds: int
+    p_value: float
+    rates: tuple[float, ...]
+    reference_rates: tuple[float, ...]
+
+
+def seed_rates(row: dict[str, Any]) -> list[float]:
+    """The deterministic satisfaction rate of each finished training seed of a study row."""
+    return [float(s["satisfaction_rate"]) for s in row.get("per_seed", [])]
+
+
+def learned_count(rates: Sequence[float], threshold: float = LEARNED_AT) -> int:
+    """How many of the seeds' rates reach ``threshold``."""
+    return sum(r >= threshold for r in rates)
+
+
+def fisher_p(a_yes: int, a_n: int, b_yes: int, b_n: int) -> float:
+    """Two-sided Fisher exact p-value of the 2x2 table [[a_yes, a_n - a_yes], [b_yes, ...]]."""
+    from scipy.stats import fisher_exact
+
+    if not (0 <= a_yes <= a_n and 0 <= b_yes <= b_n):
+        raise ValueError(f"counts out of range: {a_yes} of {a_n}, {b_yes} of {b_n}")
+    return float(fisher_exact([[a_yes, a_n - a_yes], [b_yes, b_n - b_yes]])[1])
+
+
+def compare_rows(
+    result: dict[str, Any],
+    pairs: Sequence[tuple[str, str]] | None = None,
+    threshold: float = LEARNED_AT,
+) -> list[SeedComparison]:
+    """Seed-level comparisons of the learned rows of a study ``result``
+    (:func:`baselines.study_table.study_result`).
+
+    ``pairs`` are ``(row, reference)``; by default every learned row against the full-state row
+    trained the same way (the cost of seeing less than the state: a shaped row against the
+    shaped full-state row where there is one), and the shielded row against the plain
+    colour-only mlp row (what the shield adds). A pair is left out while either row has no
+    finished seed.
+    """
+    rows = result["policies"]
+    if pairs is None:
+        pairs = []
+        for n, r in rows.items():
+            if r["kind"] != "learned" or n.startswith(REFERENCE):
+                continue
+            ref = REFERENCE + n[n.index("+"):] if "+" in n else REFERENCE
+            ref = ref if ref in rows else REFERENCE
+            if ref in rows:
+                pairs.append((n, ref))
+        if "ppo-shielded" in rows and "ppo-mlp" in rows:
+            pairs.append(("ppo-shielded", "ppo-mlp"))
+    out = []
+    for name, ref in pairs:
+        if name not in rows or ref not in rows:
+            raise KeyError(f"no row {name if name not in rows else ref!r} in the study of "
+                           f"{result['env_id']}")  # fmt: skip
+        a, b = seed_rates(rows[name]), seed_rates(rows[ref])
+        if not a or not b:
+            continue
+        ka, kb = learned_count(a, threshold), learned_count(b, threshold)
+        out.append(SeedComparison(name, ref, ka, len(a), kb, len(b),
+                                  fisher_p(ka, len(a), kb, len(b)), tuple(a), tuple(b)))
+    return out
+
+
+def _rates(rates: Sequence[float]) -> str:
+    return " / ".join(f"{100 * r:.0f}" for r in rates) + " %"
+
+
+def comparisons_markdown(comps: Sequence[SeedComparison], threshold: float = LEARNED_AT) -> str:
+    """The comparisons as a Markdown section (heading, one line of method, one row each)."""
+    lines = [f"Seed-level tests: a training seed *learned* when its deterministic satisfaction "
+             f"is >= {100 * threshold:.0f} %; each seed counts once; p = Fisher's exact test, "
+             "two-sided, on learned / not-learned seeds (with 5 seeds against 5 the smallest "
+             "possible p is 0.008).", "",
+             "| row | per-seed satisfaction (det.) | learned seeds | against | its per-seed "
+             "satisfaction | its learned seeds | p |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for c in comps:
+        lines.append(f"| {c.row} | {_rates(c.rates)} | {c.learned} of {c.seeds} | "
+                     f"{c.reference} | {_rates(c.reference_rates)} | "
+                     f"{c.reference_learned} of {c.reference_seeds} | {c.p_value:.3g} |")
+    return "\n".join(lines) + "\n"
+
+
+__all__ = ["LEARNED_AT", "REFERENCE", "SeedComparison", "compare_rows", "comparisons_markdown",
+           "fisher_p", "learned_count", "seed_rates"]

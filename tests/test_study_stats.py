@@ -1,0 +1,74 @@
+"""Seed-level tests of the study (``baselines.study_stats``): counts, Fisher p-values, pairing."""
+
+from __future__ import annotations
+
+from math import comb
+from typing import Any
+
+import pytest
+
+from baselines.study_stats import (
+    compare_rows,
+    comparisons_markdown,
+    fisher_p,
+    learned_count,
+    seed_rates,
+)
+
+
+def _row(rates: list[float], kind: str = "learned") -> dict[str, Any]:
+    return {"kind": kind, "per_seed": [{"satisfaction_rate": r} for r in rates]}
+
+
+def _result(**rows: dict[str, Any]) -> dict[str, Any]:
+    return {"env_id": "ABoCD-Tiles-v0", "policies": {k.replace("_", "-"): v
+                                                    for k, v in rows.items()}}  # fmt: skip
+
+
+def test_learned_count_uses_the_threshold() -> None:
+    assert learned_count([0.9, 0.899, 1.0, 0.0]) == 2
+    assert learned_count([0.5, 0.6], threshold=0.5) == 2
+
+
+def test_fisher_p_matches_the_hypergeometric_tail() -> None:
+    # all of n against none of n: two tables are as extreme, each with probability 1/C(2n, n)
+    for n in (3, 4, 5):
+        assert fisher_p(n, n, 0, n) == pytest.approx(2 / comb(2 * n, n))
+    assert fisher_p(5, 5, 5, 5) == pytest.approx(1.0)
+    assert fisher_p(4, 5, 1, 5) > 0.05  # 4 of 5 against 1 of 5 is not a difference at 5 %
+    with pytest.raises(ValueError, match="out of range"):
+        fisher_p(6, 5, 0, 5)
+
+
+def test_default_pairs_compare_with_the_matching_fullstate_row() -> None:
+    res = _result(certified=_row([1.0], kind="certified"),
+                  ppo_fullstate=_row([1.0] * 5),
+                  ppo_mlp=_row([0.0] * 5),
+                  ppo_framestack=_row([0.0, 0.95, 0.0, 0.0, 0.0]),
+                  **{"ppo_mlp+shaping": _row([0.0] * 4),
+                     "ppo_fullstate+shaping": _row([1.0, 1.0, 0.2, 1.0])},
+                  ppo_shielded=_row([0.98, 1.0, 0.97, 1.0, 0.99]),
+                  ppo_lstm=_row([]),  # not run yet: left out
+                  random=_row([0.0], kind="random"))  # fmt: skip
+    comps = {(c.row, c.reference): c for c in compare_rows(res)}
+    assert set(comps) == {("ppo-mlp", "ppo-fullstate"), ("ppo-framestack", "ppo-fullstate"),
+                          ("ppo-mlp+shaping", "ppo-fullstate+shaping"),
+                          ("ppo-shielded", "ppo-fullstate"), ("ppo-shielded", "ppo-mlp")}
+    mlp = comps["ppo-mlp", "ppo-fullstate"]
+    assert (mlp.learned, mlp.seeds, mlp.reference_learned, mlp.reference_seeds) == (0, 5, 5, 5)
+    assert mlp.p_value == pytest.approx(2 / 252)
+    fs = comps["ppo-framestack", "ppo-fullstate"]
+    assert fs.learned == 1 and fs.p_value == pytest.approx(fisher_p(1, 5, 5, 5))
+    shaped = comps["ppo-mlp+shaping", "ppo-fullstate+shaping"]
+    assert (shaped.learned, shaped.reference_learned, shaped.seeds) == (0, 3, 4)
+    assert comps["ppo-shielded", "ppo-fullstate"].p_value == pytest.approx(1.0)
+    md = comparisons_markdown(list(comps.values()))
+    line = next(x for x in md.splitlines() if x.startswith("| ppo-framestack |"))
+    assert "0 / 95 / 0 / 0 / 0 %" in line and "1 of 5" in line and "0.0476" in line
+
+
+def test_unknown_row_in_pairs_is_named() -> None:
+    res = _result(ppo_mlp=_row([0.0]))
+    with pytest.raises(KeyError, match="ppo-nope"):
+        compare_rows(res, pairs=[("ppo-mlp", "ppo-nope")])
+    assert seed_rates(res["policies"]["ppo-mlp"]) == [0.0]
