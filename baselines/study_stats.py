@@ -18,6 +18,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from baselines.ppo import SHAPED, split_variant
+
 LEARNED_AT = 0.9
 """A training seed *learned* the task when its deterministic satisfaction rate reaches this."""
 
@@ -31,13 +33,26 @@ class SeedComparison:
 
     row: str
     reference: str
-    learned: int
-    seeds: int
-    reference_learned: int
-    reference_seeds: int
-    p_value: float
     rates: tuple[float, ...]
     reference_rates: tuple[float, ...]
+    threshold: float
+    p_value: float
+
+    @property
+    def learned(self) -> int:
+        return learned_count(self.rates, self.threshold)
+
+    @property
+    def seeds(self) -> int:
+        return len(self.rates)
+
+    @property
+    def reference_learned(self) -> int:
+        return learned_count(self.reference_rates, self.threshold)
+
+    @property
+    def reference_seeds(self) -> int:
+        return len(self.reference_rates)
 
 
 def seed_rates(row: dict[str, Any]) -> list[float]:
@@ -77,12 +92,11 @@ def compare_rows(
     if pairs is None:
         pairs = []
         for n, r in rows.items():
-            if r["kind"] != "learned" or n.startswith(REFERENCE):
+            if r["kind"] != "learned" or n.startswith(REFERENCE) or REFERENCE not in rows:
                 continue
-            ref = REFERENCE + n[n.index("+"):] if "+" in n else REFERENCE
-            ref = ref if ref in rows else REFERENCE
-            if ref in rows:
-                pairs.append((n, ref))
+            shaped_ref = REFERENCE + SHAPED
+            shaped = split_variant(n.removeprefix("ppo-"))[1]
+            pairs.append((n, shaped_ref if shaped and shaped_ref in rows else REFERENCE))
         if "ppo-shielded" in rows and "ppo-mlp" in rows:
             pairs.append(("ppo-shielded", "ppo-mlp"))
     out = []
@@ -94,8 +108,8 @@ def compare_rows(
         if not a or not b:
             continue
         ka, kb = learned_count(a, threshold), learned_count(b, threshold)
-        out.append(SeedComparison(name, ref, ka, len(a), kb, len(b),
-                                  fisher_p(ka, len(a), kb, len(b)), tuple(a), tuple(b)))
+        out.append(SeedComparison(name, ref, tuple(a), tuple(b), threshold,
+                                  fisher_p(ka, len(a), kb, len(b))))  # fmt: skip
     return out
 
 
@@ -103,8 +117,9 @@ def _rates(rates: Sequence[float]) -> str:
     return " / ".join(f"{100 * r:.0f}" for r in rates) + " %"
 
 
-def comparisons_markdown(comps: Sequence[SeedComparison], threshold: float = LEARNED_AT) -> str:
-    """The comparisons as a Markdown section (heading, one line of method, one row each)."""
+def comparisons_markdown(comps: Sequence[SeedComparison]) -> str:
+    """The comparisons (of one threshold) as a Markdown section: one line of method, a table."""
+    threshold = comps[0].threshold if comps else LEARNED_AT
     lines = [f"Seed-level tests: a training seed *learned* when its deterministic satisfaction "
              f"is >= {100 * threshold:.0f} %; each seed counts once; p = Fisher's exact test, "
              "two-sided, on learned / not-learned seeds (with 5 seeds against 5 the smallest "

@@ -9,9 +9,10 @@ each named PPO setting on every (environment, seed), evaluates every run on 50 s
 (deterministically and with sampled actions) and records it. Each run writes its own record to
 ``--out/records/`` as it finishes, so an interrupted sweep resumes; the runs are merged into
 ``--json`` with a per-setting summary: the deterministic satisfaction rate of every seed and how
-many (environment, seed) runs learned (>= 0.9). ``--study DIR`` adds the study's own
-``ppo-fullstate`` records (``DIR/<env id>/ppo-fullstate-seed<k>.json``) to the summary under the
-setting they were trained with. The chosen setting (:class:`baselines.ppo.Hyper`'s defaults) is
+many (environment, seed) runs learned (>= 0.9, ``baselines.study_stats.LEARNED_AT``, the
+study's own threshold). ``--study DIR`` adds the study's own ``ppo-fullstate`` records
+(``DIR/<env id>/ppo-fullstate-seed<k>.json``) to the summary under the setting they were
+trained with. The chosen setting (:class:`baselines.ppo.Hyper`'s defaults) is
 then used unchanged for every colour-only variant.
 """
 
@@ -50,8 +51,6 @@ SETTINGS: dict[str, dict[str, object]] = {
                                "ent_coef": 0.01, "gamma": 0.999},
 }
 
-LEARNED = 0.9
-"""A run *learned* the task when its deterministic satisfaction rate is at least this."""
 
 EVAL_SEED = 10_000
 
@@ -129,6 +128,8 @@ def study_rows(study: Path, envs: list[str]) -> dict[str, dict[str, Any]]:
 def summarize(runs: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """Per setting (and shaping) and timesteps: every environment's per-seed deterministic
     satisfaction rates and the number of runs that learned."""
+    from baselines.study_stats import LEARNED_AT
+
     table: dict[str, Any] = {}
     for key, rec in runs.items():
         if rec.get("policy", "fullstate") != "fullstate":
@@ -141,7 +142,7 @@ def summarize(runs: dict[str, dict[str, Any]]) -> dict[str, Any]:
                                                                 "per_env": {}})  # fmt: skip
         rate = rec["deterministic"]["satisfaction_rate"]
         row["runs"] += 1
-        row["learned"] += int(rate >= LEARNED)
+        row["learned"] += int(rate >= LEARNED_AT)
         row["per_env"].setdefault(rec["env_id"], {})[f"seed{rec['seed']}"] = rate
     for row in table.values():
         for env_id, seeds in row["per_env"].items():
@@ -154,6 +155,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from baselines.parallel import run_jobs
     from baselines.study import write_bytes_atomic
+    from baselines.study_stats import LEARNED_AT
 
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--envs", default="ABoCD-Tiles-v0", help="comma-separated environment ids")
@@ -200,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.study is not None:
         doc["study_runs"] = study_rows(args.study, envs)
     doc["summary"] = summarize({**doc["runs"], **doc.get("study_runs", {})})
-    doc["learned_threshold"] = LEARNED
+    doc["learned_threshold"] = LEARNED_AT
     doc["command"] = "python scripts/sweep_ppo.py " + " ".join(argv or sys.argv[1:])
     write_bytes_atomic(args.json, (json.dumps(doc, indent=2) + "\n").encode())
     for name, row in doc["summary"].items():
