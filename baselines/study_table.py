@@ -163,10 +163,12 @@ def _label_rows(result: dict[str, Any]) -> list[list[str]]:
     return out
 
 
-def study_markdown(env_id: str, budget: Budget, root: Path, workers: int = 2) -> str:
+def study_markdown(env_id: str, budget: Budget, root: Path, workers: int = 2,
+                   res: dict[str, Any] | None = None) -> str:
     """The study's section for ``docs/comparison.md``: completeness, machine, load, wall
-    times, the table and the throughput per variant."""
-    res = study_result(env_id, budget, root)
+    times, the table and the throughput per variant (from ``res`` when the caller has already
+    built :func:`study_result`)."""
+    res = study_result(env_id, budget, root) if res is None else res
     tp = throughput(res, workers)
     recs = res["records"]
     lines = [f"#### {env_id}", ""]
@@ -256,13 +258,16 @@ def cost_plot(res: dict[str, Any], path: Path) -> bool:
     return True
 
 
-def write_study_outputs(env_id: str, budget: Budget, root: Path) -> None:
-    """``table.md`` and ``training_cost.png`` next to the records of ``env_id``."""
+def write_study_outputs(env_id: str, budget: Budget, root: Path) -> str:
+    """``table.md`` and ``training_cost.png`` next to the records of ``env_id`` (when it has a
+    folder of records); returns the table's markdown. The records are read once."""
+    res = study_result(env_id, budget, root)
+    md = study_markdown(env_id, budget, root, res=res)
     folder = Path(root) / env_id
-    if not folder.exists():
-        return
-    (folder / "table.md").write_text(study_markdown(env_id, budget, root))
-    cost_plot(study_result(env_id, budget, root), folder / "training_cost.png")
+    if folder.exists():
+        (folder / "table.md").write_text(md)
+        cost_plot(res, folder / "training_cost.png")
+    return md
 
 
 __all__ = ["cost_plot", "study_markdown", "study_result", "throughput", "write_study_outputs"]

@@ -86,13 +86,9 @@ def main(argv: list[str] | None = None) -> int:
                                workers=args.workers, shard_spec=args.shard, ray=args.ray)
             failed += counts["failed"]
             print(f"{env_id}: {counts}", file=sys.stderr)
-    from baselines.study_table import study_markdown, write_study_outputs
+    from baselines.study_table import write_study_outputs
 
-    sections = []
-    for env_id in envs:
-        write_study_outputs(env_id, budget, args.resume)
-        sections.append(study_markdown(env_id, budget, args.resume))
-    table = "\n".join(sections)
+    table = "\n".join(write_study_outputs(env_id, budget, args.resume) for env_id in envs)
     print(table)
     if args.update_docs:
         for doc in (ROOT / "docs" / "comparison.md", ROOT / "README.md"):
