@@ -7,6 +7,19 @@ from typing import Any
 import numpy as np
 
 
+def fmt_pct(x: float) -> str:
+    """``x`` in [0, 1] as a percentage without the % sign: whole percents, but more digits where
+    rounding would print a bound that is not reached (0.4 % is "0.4", not "0"; 99.6 % is
+    "99.6", not "100"), so an interval such as 0 of 1,000 episodes reads [0-0.4], not [0-0]."""
+    p = 100 * float(x)
+    s = f"{p:.0f}"
+    if (s == "0" and p > 0) or (s == "100" and p < 100):
+        s = f"{p:.1f}"
+        if s in ("0.0", "100.0"):
+            s = f"{p:.2g}" if p < 50 else f"{p:.6g}"
+    return s
+
+
 def fmt_value(
     value: float | None, ci: float | None = None, pct: bool = False, digits: int = 2
 ) -> str:
@@ -17,7 +30,7 @@ def fmt_value(
         s = f"{100 * value:.0f}%"
         if ci is not None:
             lo, hi = max(0.0, value - ci), min(1.0, value + ci)
-            s += f" [{100 * lo:.0f}-{100 * hi:.0f}]"
+            s += f" [{fmt_pct(lo)}-{fmt_pct(hi)}]"
         return s
     s = f"{value:.{digits}f}"
     if ci is not None:
@@ -31,7 +44,7 @@ def _rate(row: dict[str, Any]) -> str:
     s = fmt_value(m["satisfaction_rate"], None, pct=True)
     pooled = (row.get("pooled_ci95") or {}).get("satisfaction_rate")
     if pooled is not None:
-        s += f" [{100 * pooled[0]:.0f}-{100 * pooled[1]:.0f}]"
+        s += f" [{fmt_pct(pooled[0])}-{fmt_pct(pooled[1])}]"
     return s
 
 
