@@ -20,7 +20,7 @@ from baselines.budgets import Budget
 from baselines.eval_cache import metrics_like
 from baselines.harness import aggregate
 from baselines.study import StudySettings, fmt_duration, load_records, plan_runs, run_digest
-from baselines.study_stats import compare_rows, comparisons_markdown
+from baselines.study_stats import LEARNED_AT, compare_rows, comparisons_markdown
 from baselines.table import TABLE_HEADER, table_rows
 
 ROW_OBSERVATION = {
@@ -258,16 +258,62 @@ def cost_plot(res: dict[str, Any], path: Path) -> bool:
     return True
 
 
+def seed_plot(res: dict[str, Any], path: Path) -> bool:
+    """Every finished seed of every row as a dot: satisfaction (deterministic actions filled,
+    sampled actions hollow) with the "learned" threshold, and cycles per episode; ``False`` when
+    no run is recorded yet."""
+    from baselines.plots import _COLOURS, _pyplot
+
+    rows = [(n, r) for n, r in res["policies"].items() if r.get("per_seed")]
+    if not rows:
+        return False
+    plt = _pyplot()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 0.42 * len(rows) + 1.6), sharey=True)
+    for y, (name, row) in enumerate(rows):
+        col = _COLOURS.get(name, "tab:gray")
+        det = row["per_seed"]
+        sto = (row.get("stochastic") or {}).get("per_seed", [])
+        dy = np.linspace(-0.2, 0.2, len(det)) if len(det) > 1 else np.zeros(1)
+        a1.scatter([100 * s["satisfaction_rate"] for s in det], y + dy, color=col, s=28,
+                   zorder=3)  # fmt: skip
+        if sto:
+            a1.scatter([100 * s["satisfaction_rate"] for s in sto], y + dy[: len(sto)],
+                       facecolors="none", edgecolors=col, s=28, zorder=3)  # fmt: skip
+        a2.scatter([s["mean_cycles"] for s in det], y + dy, color=col, s=28, zorder=3)
+    a1.axvline(100 * LEARNED_AT, color="black", ls=":", lw=1)
+    a1.scatter([], [], color="gray", s=28, label="deterministic actions")
+    a1.scatter([], [], facecolors="none", edgecolors="gray", s=28, label="sampled actions")
+    a1.plot([], [], color="black", ls=":", lw=1, label=f"learned (>= {100 * LEARNED_AT:.0f} %)")
+    a1.set_yticks(range(len(rows)),
+                  [f"{n} ({r['seeds_done']} of {r['seeds_planned']})" for n, r in rows])
+    a1.invert_yaxis()
+    a1.set_xlim(-4, 104)
+    a1.set_xlabel("satisfied episodes per training seed (%)")
+    a2.set_xlabel("completed cycles per episode, per training seed (deterministic)")
+    for a in (a1, a2):
+        a.grid(alpha=0.3, axis="x")
+    a1.legend(fontsize=7, loc="lower right")
+    fig.suptitle(f"{res['env_id']}: every training seed of every row, "
+                 f"{res['settings']['episodes']} evaluation episodes each", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return True
+
+
 def write_study_outputs(env_id: str, budget: Budget, root: Path) -> str:
-    """``table.md`` and ``training_cost.png`` next to the records of ``env_id`` (when it has a
-    folder of records); returns the table's markdown. The records are read once."""
+    """``table.md``, ``training_cost.png`` and ``per_seed.png`` next to the records of
+    ``env_id`` (when it has a folder of records); returns the table's markdown. The records are
+    read once."""
     res = study_result(env_id, budget, root)
     md = study_markdown(env_id, budget, root, res=res)
     folder = Path(root) / env_id
     if folder.exists():
         (folder / "table.md").write_text(md)
         cost_plot(res, folder / "training_cost.png")
+        seed_plot(res, folder / "per_seed.png")
     return md
 
 
-__all__ = ["cost_plot", "study_markdown", "study_result", "throughput", "write_study_outputs"]
+__all__ = ["cost_plot", "seed_plot", "study_markdown", "study_result", "throughput",
+           "write_study_outputs"]

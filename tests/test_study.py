@@ -25,7 +25,13 @@ from baselines.study import (
     shard,
     write_atomic,
 )
-from baselines.study_table import study_markdown, study_result, throughput
+from baselines.study_table import (
+    seed_plot,
+    study_markdown,
+    study_result,
+    throughput,
+    write_study_outputs,
+)
 
 ENV = "ABoCD-PointTiles-v0"  # synthesizes in seconds
 
@@ -126,6 +132,10 @@ def test_table_says_not_run_yet(tmp_path: Path) -> None:
     md = study_markdown(ENV, _budget(), tmp_path)
     assert "**0 of 3 planned runs complete**" in md
     assert "not run yet" in md
+    res = study_result(ENV, _budget(), tmp_path)
+    assert not seed_plot(res, tmp_path / "p.png") and not (tmp_path / "p.png").exists()
+    assert write_study_outputs(ENV, _budget(), tmp_path) == md  # no folder: nothing written
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_atomic_write_and_leftover_temporaries(tmp_path: Path) -> None:
@@ -169,6 +179,7 @@ def test_script_rebuilds_the_table_only(study: tuple[Path, Path, dict[str, int]]
     assert "**3 of 4 planned runs complete**" in capsys.readouterr().out
     assert (root / ENV / "table.md").read_text().count("incomplete: 1 of 2") == 1
     assert (root / ENV / "training_cost.png").stat().st_size > 0
+    assert (root / ENV / "per_seed.png").stat().st_size > 0
     assert mod.main([*args, "--shard", "2/2"]) == 2  # a bad shard is a usage error
 
 
