@@ -23,11 +23,12 @@ def fmt_pct(x: float) -> str:
 def fmt_value(
     value: float | None, ci: float | None = None, pct: bool = False, digits: int = 2
 ) -> str:
-    """``value`` (± the CI half-width); a rate's interval is shown clipped to [0, 100] %."""
+    """``value`` (± the CI half-width); a rate (``pct``) by :func:`fmt_pct`, its interval
+    clipped to [0, 100] %."""
     if value is None or (isinstance(value, float) and np.isnan(value)):
         return "-"
     if pct:
-        s = f"{100 * value:.0f}%"
+        s = f"{fmt_pct(value)}%"
         if ci is not None:
             lo, hi = max(0.0, value - ci), min(1.0, value + ci)
             s += f" [{fmt_pct(lo)}-{fmt_pct(hi)}]"
@@ -52,7 +53,7 @@ def _spread(row: dict[str, Any]) -> str:
     sp = (row.get("spread") or {}).get("satisfaction_rate")
     if sp is None or len(row.get("per_seed", [])) < 2:
         return "-"
-    return f"{100 * sp[0]:.0f}-{100 * sp[1]:.0f}%"
+    return f"{fmt_pct(sp[0])}-{fmt_pct(sp[1])}%"
 
 
 def table_rows(result: dict[str, Any], full_reason: bool = True) -> list[list[str]]:

@@ -27,5 +27,7 @@ def test_zero_of_many_episodes_shows_a_nonzero_upper_bound() -> None:
 def test_fmt_value_rate_interval_is_clipped() -> None:
     assert fmt_value(0.0, 0.02, pct=True) == "0% [0-2]"
     assert fmt_value(0.5, None, pct=True) == "50%"
+    assert fmt_value(199 / 200, None, pct=True) == "99.5%"  # one failure is not "100%"
+    assert fmt_value(1 / 1000, None, pct=True) == "0.1%"  # one violation is not "0%"
     assert fmt_value(1.25, 0.5) == "1.25 ± 0.50"
     assert fmt_value(None) == "-"
