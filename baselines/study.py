@@ -46,6 +46,7 @@ from baselines.ppo import (
     training_config,
     training_env_kwargs,
 )
+from baselines.table import fmt_pct
 
 RECORD_SCHEMA = "abocd.study-run/1"
 RECORD_KEYS = ("schema", "env_id", "row", "variant", "seed", "kind", "digest", "settings",
@@ -505,7 +506,7 @@ def run_study(
             extra = (f", {tr['timesteps']:,} steps at {tr['steps_per_s']:,.0f} steps/s"
                      if tr.get("steps_per_s") else "")  # fmt: skip
             sat = (rec["eval"].get("deterministic") or {}).get("satisfaction_rate")
-            what = f"satisfied {100 * sat:.0f}%" if sat is not None else f"n/a: {rec['reason']}"
+            what = f"satisfied {fmt_pct(sat)}%" if sat is not None else f"n/a: {rec['reason']}"
             line = f"{r['name']}: {what}, {rec['wall_time_s']:.0f} s{extra}"
         else:
             failed += 1

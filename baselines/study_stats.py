@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from baselines.ppo import SHAPED, split_variant
+from baselines.table import fmt_pct
 
 LEARNED_AT = 0.9
 """A training seed *learned* the task when its deterministic satisfaction rate reaches this."""
@@ -91,10 +92,10 @@ def compare_rows(
     rows = result["policies"]
     if pairs is None:
         pairs = []
+        shaped_ref = REFERENCE + SHAPED
         for n, r in rows.items():
             if r["kind"] != "learned" or n.startswith(REFERENCE) or REFERENCE not in rows:
                 continue
-            shaped_ref = REFERENCE + SHAPED
             shaped = split_variant(n.removeprefix("ppo-"))[1]
             pairs.append((n, shaped_ref if shaped and shaped_ref in rows else REFERENCE))
         if "ppo-shielded" in rows and "ppo-mlp" in rows:
@@ -114,7 +115,7 @@ def compare_rows(
 
 
 def _rates(rates: Sequence[float]) -> str:
-    return " / ".join(f"{100 * r:.0f}" for r in rates) + " %"
+    return " / ".join(fmt_pct(r) for r in rates) + " %"
 
 
 def comparisons_markdown(comps: Sequence[SeedComparison]) -> str:

@@ -8,6 +8,8 @@ from typing import Any
 import pytest
 
 from baselines.study_stats import (
+    LEARNED_AT,
+    SeedComparison,
     compare_rows,
     comparisons_markdown,
     fisher_p,
@@ -72,3 +74,9 @@ def test_unknown_row_in_pairs_is_named() -> None:
     with pytest.raises(KeyError, match="ppo-nope"):
         compare_rows(res, pairs=[("ppo-mlp", "ppo-nope")])
     assert seed_rates(res["policies"]["ppo-mlp"]) == [0.0]
+
+
+def test_per_seed_rates_do_not_round_to_a_bound_they_miss() -> None:
+    comp = SeedComparison("ppo-shielded", "ppo-mlp", (0.995, 1.0), (0.004, 0.0), LEARNED_AT, 1.0)
+    line = comparisons_markdown([comp]).splitlines()[-1]
+    assert "99.5 / 100 %" in line and "0.4 / 0 %" in line
