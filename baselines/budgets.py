@@ -49,9 +49,10 @@ BUDGETS: dict[str, Budget] = {
         episodes=200,
         synthesis_timeout_s=3600.0,
         policies=FULL_POLICIES,
-        description="52 runs per environment; ABoCD-Tiles-v0 took about 4 h 15 min of wall "
-        "time (8 h 06 min of run time) in 2 worker processes at nice 19 on the shared 2-core "
-        "machine at load 0.6-3.1, measured (scripts/bench_compare.py, resumable)",
+        description="52 runs per environment; measured in 2 worker processes at nice 19 on "
+        "the shared 2-core machine (scripts/bench_compare.py, resumable): ABoCD-Tiles-v0 about "
+        "4 h 15 min of wall time (8 h 06 min of run time, load 0.6-3.1), "
+        "ABoCD-NoisyPosition-v0 about 4 h 20 min (8 h 00 min, load 0.7-3.1)",
     ),
 }
 
