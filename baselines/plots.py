@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from baselines.ppo import read_training_log
+from baselines.table import fmt_pct
 
 WINDOW = 50
 """Training episodes in the moving window of the learning curves."""
@@ -258,8 +259,8 @@ def trajectories_plot(
                     bbox={"facecolor": "white", "alpha": 0.85})  # fmt: skip
         else:
             m = row["metrics"]
-            ax.set_title(f"{label}\nsat {m['satisfaction_rate']:.0%}, "
-                         f"viol {m['violation_rate']:.0%}, cycles {m['mean_cycles']:.1f}",
+            ax.set_title(f"{label}\nsat {fmt_pct(m['satisfaction_rate'])}%, "
+                         f"viol {fmt_pct(m['violation_rate'])}%, cycles {m['mean_cycles']:.1f}",
                          fontsize=9)  # fmt: skip
             for i, tr in enumerate(trajectories.get(name, [])):
                 p = np.asarray(tr)
