@@ -8,7 +8,7 @@ Each layout (``abocd_gym/layouts/paper_*.toml``, written by ``scripts/make_paper
 runs the certified pipeline for ``ABoCD-Tiles-v0`` with that layout, engine E, timeout T and
 memory cap M (what ``abocd synthesize ABoCD-Tiles-v0 --layout L --engine E --timeout T
 --max-memory M`` runs) in a child process of the library (:func:`synthesis.pipeline.start_pipeline`,
-a fresh interpreter whose address space is capped), so running out of memory or time is a row
+a fresh interpreter whose resident set is capped), so running out of memory or time is a row
 ``undecided: memory`` / ``undecided: timeout``, not a crash of this script. Per layout and
 engine it records: cells, transitions, ambiguous cells (observation / predicate,
 :mod:`abocd_gym.ambiguity`), verdict, seconds, peak memory, full-observation winning pairs,

@@ -2,24 +2,37 @@
 
 :func:`start_limited` starts the computation in a child process and returns a
 :class:`LimitedJob` at once (``poll``, ``wait``, ``kill``); :func:`run_limited` is the blocking
-form. A memory cap (``RLIMIT_AS``) turns running out of memory into a ``MemoryError`` in the
-child instead of the OOM killer, and at the deadline the child is killed, wherever it is (inside
-Spot's determinization, a SAT call or numpy). The child reports the stage it is in
-(:func:`set_stage`), so the verdict can say where it stopped; what it prints goes to the same
-terminal or file (or, when the parent's ``sys.stdout`` / ``sys.stderr`` are not its file
-descriptors 1 / 2, as under a test's capture, is forwarded), or to a log file.
+form. At the deadline the child is killed, wherever it is (inside Spot's determinization, a SAT
+call or numpy).
+
+The memory cap (``max_memory``) is on the child's *resident set* (``/proc/PID/statm``), what
+``--max-memory 5G`` is read as: a thread of the child reads its resident set every 0.05 s and
+stops the child at once (``os._exit``: also inside native code) beyond the cap, and the parent
+reads it too whenever it polls (native code that holds the GIL starves that thread). The
+verdict is ``"memory"`` with ``detail`` "resident set X reached the cap Y". Address space that
+numpy, numba or Spot only reserve does not count; an address-space limit (``RLIMIT_AS``) stays
+as a backstop against runaway native allocations, far above the cap (:func:`backstop`): a
+``MemoryError`` (or native code dying) there is also ``"memory"``, its ``detail`` saying
+"address-space reservation of X hit the backstop Y (resident Z, below the cap C)".
+
+The child reports the stage it is in (:func:`set_stage`), so the verdict can say where it
+stopped; what it prints goes to the same terminal or file (or, when the parent's ``sys.stdout``
+/ ``sys.stderr`` are not its file descriptors 1 / 2, as under a test's capture, is forwarded),
+or to a log file.
 
 The start method is the caller's choice (``start_method``): ``"fork"`` (the default) copies the
 parent, so ``fn`` may be any callable and starts in milliseconds, but it is safe only in a
 process that runs no other threads (a lock another thread holds at the fork stays locked in
-the child: the command line, a script); ``"spawn"`` starts a fresh interpreter (about half a
-second of imports; ``fn`` and its arguments must pickle), safe whatever threads the parent runs
+the child: the command line, a script); a forked child's resident set starts with the pages it
+shares with its parent. ``"spawn"`` starts a fresh interpreter (about half a second of imports;
+``fn`` and its arguments must pickle), safe whatever threads the parent runs
 (:mod:`synthesis.pipeline` starts its background runs this way).
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import math
 import multiprocessing as mp
 import os
@@ -35,6 +48,7 @@ from typing import Any
 __all__ = [
     "Limited",
     "LimitedJob",
+    "backstop",
     "default_max_memory",
     "format_bytes",
     "parse_memory",
@@ -46,6 +60,8 @@ __all__ = [
 START_METHODS = ("fork", "spawn", "forkserver")
 
 _CHILD: dict[str, Any] = {}  # in a limited child: the pipe to the parent and its lock
+_CAP_EXIT = 86  # the exit status of a child its own thread stopped at the resident cap
+_WATCH_S = 0.05  # how often the child's thread (and a waiting parent) read the resident set
 
 
 @dataclass
@@ -53,11 +69,13 @@ class Limited:
     """The outcome of :func:`run_limited` (or of a :class:`LimitedJob`).
 
     ``status``: ``"ok"`` (``value`` is the result), ``"error"`` (``error`` was raised),
-    ``"timeout"``, ``"memory"`` (a ``MemoryError`` under the cap) or ``"died"`` (the child
-    ended without an answer, or was killed by :meth:`LimitedJob.kill`; ``detail`` says how).
-    ``stage``: the last :func:`set_stage`. ``peak_bytes``: the child's largest address space
-    seen; ``peak_rss_bytes``: its peak resident set (``getrusage``'s ``ru_maxrss``; after a
-    fork it includes the pages shared with the parent), both as last reported by the child.
+    ``"timeout"``, ``"memory"`` (the resident set reached the cap, or an allocation failed at
+    the address-space backstop; ``detail`` says which, with the figures) or ``"died"`` (the
+    child ended without an answer, or was killed by :meth:`LimitedJob.kill`; ``detail`` says
+    how). ``stage``: the last :func:`set_stage`. ``peak_bytes``: the child's largest address
+    space seen; ``peak_rss_bytes``: its peak resident set (the larger of ``getrusage``'s
+    ``ru_maxrss`` and the resident sets read; after a fork it includes the pages shared with
+    the parent).
     """
 
     status: str
@@ -68,6 +86,11 @@ class Limited:
     detail: str = ""
     peak_bytes: int = 0
     peak_rss_bytes: int = 0
+
+    @property
+    def peak_rss_mib(self) -> float:
+        """The resident peak in MiB (for reports)."""
+        return round(self.peak_rss_bytes / 2**20, 1)
 
 
 def _send(kind: str, payload: Any) -> None:
@@ -138,11 +161,11 @@ def parse_memory(text: str) -> int:
     return int(value)
 
 
-def format_bytes(n: float) -> str:
-    """A byte count for messages: ``12.5 GiB``, ``300 MiB``."""
+def format_bytes(n: float, digits: int = 3) -> str:
+    """A byte count for messages, to ``digits`` significant digits: ``12.5 GiB``, ``300 MiB``."""
     for unit, size in (("TiB", 1 << 40), ("GiB", 1 << 30), ("MiB", 1 << 20)):
         if n >= size:
-            return f"{n / size:.3g} {unit}"
+            return f"{n / size:.{digits}g} {unit}"
     return f"{int(n)} B"
 
 
@@ -162,6 +185,14 @@ def _redirect_to(log: str) -> None:
     os.close(fd)
     sys.stdout = open(1, "w", buffering=1, encoding="utf-8", closefd=False)  # noqa: SIM115
     sys.stderr = open(2, "w", buffering=1, encoding="utf-8", closefd=False)  # noqa: SIM115
+
+
+def backstop(cap: int) -> int:
+    """The address-space limit behind a resident cap of ``cap`` bytes: ``max(4 x cap, cap +
+    8 GiB)``, at most 2**62 bytes and the hard ``RLIMIT_AS``."""
+    want = min(max(4 * cap, cap + (8 << 30)), 2**62)
+    _, hard = resource.getrlimit(resource.RLIMIT_AS)
+    return want if hard == resource.RLIM_INFINITY else min(want, int(hard))
 
 
 def _child(
@@ -185,17 +216,18 @@ def _child(
             sys.stderr = _PipeWriter("err")  # type: ignore[assignment]
     if cap is not None:
         _, hard = resource.getrlimit(resource.RLIMIT_AS)
-        soft = cap if hard == resource.RLIM_INFINITY else min(cap, hard)
-        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
-    threading.Thread(target=_report_size, daemon=True).start()
+        with contextlib.suppress(ValueError, OSError):
+            resource.setrlimit(resource.RLIMIT_AS, (backstop(cap), hard))
+    threading.Thread(target=_watch, args=(cap,), daemon=True).start()
     try:
         value = fn(*args, **kwargs)
-    except MemoryError:
-        _send("memory", None)
+    except MemoryError as exc:
+        _send("memory", _memory_detail(cap, exc))
         return
     except BaseException as exc:  # noqa: BLE001 - everything goes back to the parent
-        if cap is not None and _near_cap(cap):  # C code failing to allocate (SystemError, ...)
-            _send("memory", None)
+        # C code failing to allocate (SystemError, ENOMEM, ...) at the backstop
+        if cap is not None and (_is_enomem(exc) or _near(_statm()[0], backstop(cap))):
+            _send("memory", _memory_detail(cap, exc))
             return
         try:
             import pickle
@@ -212,24 +244,31 @@ def _child(
     try:
         _send("size", _sizes())
         _send("ok", value)
-    except MemoryError:
-        _send("memory", None)
+    except MemoryError as exc:
+        _send("memory", _memory_detail(cap, exc))
 
 
-def _address_space() -> int:
-    """This process's address space in bytes (0 where /proc is not available)."""
+def _is_enomem(exc: BaseException) -> bool:
+    return isinstance(exc, OSError) and exc.errno == errno.ENOMEM
+
+
+def _statm(path: str = "/proc/self/statm") -> tuple[int, int]:
+    """The address space and the resident set in bytes of the process whose ``statm`` is
+    ``path`` (``(0, 0)`` where /proc is not available)."""
     # bytes, not text: a text read looks its codec up, and a process forked while another of
     # its parent's threads was importing that codec finds the import half done
     # ("LookupError: unknown encoding"), as a nested limited run on CI did
     try:
-        fd = os.open("/proc/self/statm", os.O_RDONLY)
+        fd = os.open(path, os.O_RDONLY)
         try:
             data = os.read(fd, 256)
         finally:
             os.close(fd)
-        return int(data.split()[0]) * os.sysconf("SC_PAGE_SIZE")
+        fields = data.split()
+        page = os.sysconf("SC_PAGE_SIZE")
+        return int(fields[0]) * page, int(fields[1]) * page
     except (OSError, ValueError, IndexError):
-        return 0
+        return 0, 0
 
 
 def _near(size: int, cap: int) -> bool:
@@ -237,31 +276,78 @@ def _near(size: int, cap: int) -> bool:
     return size > cap - max(256 << 20, cap // 10)
 
 
-def _near_cap(cap: int) -> bool:
-    return _near(_address_space(), cap)
-
-
 def _peak_rss() -> int:
     """This process's peak resident set in bytes (``ru_maxrss`` is in KiB on Linux)."""
     return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024
 
 
-def _sizes() -> tuple[int, int]:
-    return _address_space(), _peak_rss()
+def _sizes() -> tuple[int, int, int]:
+    """(address space, peak resident set, resident set) of this process, in bytes."""
+    space, resident = _statm()
+    return space, max(_peak_rss(), resident), resident
 
 
-def _report_size(period: float = 0.1, step: int = 4 << 20, every: float = 5.0) -> None:
-    """Child: send the address space size and the peak resident set to the parent (so that a
-    child killed by native code out of memory is still recognised): every ``period`` seconds
-    when one grew by ``step`` bytes since the last report, else every ``every`` seconds (a
-    parent that polls rarely does not find the pipe full of reports)."""
+def _over_cap(resident: int, cap: int) -> str:
+    # 4 digits: "1.003 GiB reached the cap 1 GiB", not "1 GiB reached the cap 1 GiB"
+    return f"resident set {format_bytes(resident, 4)} reached the cap {format_bytes(cap, 4)}"
+
+
+def _at_backstop(space: int, stop: int, resident: int, cap: int) -> str:
+    return (
+        f"address-space reservation of {format_bytes(space)} hit the backstop "
+        f"{format_bytes(stop)} (resident {format_bytes(resident)}, below the cap "
+        f"{format_bytes(cap)})"
+    )
+
+
+def _memory_detail(cap: int | None, exc: BaseException) -> str:
+    """Child: why ``exc`` (an allocation that failed) is the memory verdict, with the figures."""
+    space, resident = _statm()
+    why = f"{type(exc).__name__}: {exc}"[:200].rstrip(": ")
+    if cap is None:
+        return f"{why} (address space {format_bytes(space)}, resident {format_bytes(resident)})"
+    if resident > cap:
+        return _over_cap(resident, cap)
+    stop = backstop(cap)
+    if _near(space, stop):
+        return _at_backstop(space, stop, resident, cap)
+    return (  # one request too large for the backstop, the reservation so far well below it
+        f"an allocation beyond the address-space backstop {format_bytes(stop)} failed ({why}; "
+        f"reserved {format_bytes(space)}, resident {format_bytes(resident)}, below the cap "
+        f"{format_bytes(cap)})"
+    )
+
+
+def _stop_at_cap(sizes: tuple[int, int, int], cap: int) -> None:
+    """Child: tell the parent that the resident set reached ``cap`` and end the process now
+    (``os._exit``: the main thread may be inside native code that never sees an exception)."""
+    lock = _CHILD.get("lock")
+    # the main thread may hold the pipe's lock, blocked on a full pipe: exit anyway (the
+    # parent knows the exit status)
+    if lock is not None and lock.acquire(timeout=1.0):
+        with contextlib.suppress(BrokenPipeError, OSError):
+            _CHILD["conn"].send(("size", sizes))
+            _CHILD["conn"].send(("memory", _over_cap(sizes[2], cap)))
+    os._exit(_CAP_EXIT)
+
+
+def _watch(
+    cap: int | None, period: float = _WATCH_S, step: int = 4 << 20, every: float = 5.0
+) -> None:
+    """Child: stop the process when its resident set exceeds ``cap``; send the address space
+    and the peak resident set to the parent (so that a child killed by native code out of
+    memory is still recognised): when one grew by ``step`` bytes since the last report, else
+    every ``every`` seconds (a parent that polls rarely does not find the pipe full of
+    reports). Reads every ``period`` seconds."""
     last, t_last = (-step, -step), 0.0
     while True:
         now = _sizes()
+        if cap is not None and now[2] > cap:
+            _stop_at_cap(now, cap)
         t = time.monotonic()
-        if any(n - o >= step for n, o in zip(now, last, strict=True)) or t - t_last >= every:
+        if any(n - o >= step for n, o in zip(now[:2], last, strict=True)) or t - t_last >= every:
             _send("size", now)
-            last, t_last = now, t
+            last, t_last = now[:2], t
         time.sleep(period)
 
 
@@ -271,8 +357,10 @@ class LimitedJob:
     :meth:`poll` returns ``None`` while it runs and the :class:`Limited` outcome once it has
     ended; :meth:`wait` blocks until then; :meth:`kill` ends it now (status ``"died"``). The
     deadline is enforced by these calls: the owner calls ``poll`` regularly or ``wait`` (what the
-    child prints to a forwarded stream waits in the pipe until then). Safe to share between
-    threads (one may ``wait`` while another calls ``kill``).
+    child prints to a forwarded stream waits in the pipe until then); they also read the
+    child's resident set and stop it beyond the cap (the child's own thread does too, unless
+    native code holds the GIL). Safe to share between threads (one may ``wait`` while another
+    calls ``kill``).
     """
 
     def __init__(
@@ -286,6 +374,7 @@ class LimitedJob:
         self._proc, self._recv, self._t0 = proc, recv, t0
         self._deadline = None if timeout is None else t0 + timeout
         self._max_memory = max_memory
+        self._resident, self._t_read = 0, -math.inf  # the child's resident set, read when
         self._out = Limited("died")
         self._result: Limited | None = None
         self._lock = threading.Lock()
@@ -318,7 +407,8 @@ class LimitedJob:
                 if self._result is not None:
                     return self._finished()
                 left = None if self._deadline is None else self._deadline - time.perf_counter()
-                ended, _ = self._step(0.5 if left is None else max(0.0, min(0.5, left)))
+                most = 2 * _WATCH_S  # also how often the resident set is read
+                ended, _ = self._step(most if left is None else max(0.0, min(most, left)))
                 if ended:
                     self._finish()
 
@@ -347,11 +437,36 @@ class LimitedJob:
                     return True, False
             self._out.status = "timeout"
             return True, True
+        if self._read_resident():
+            return True, True
         if self._recv.poll(wait):
             return self._handle(), False
         if not self._proc.is_alive() and not self._recv.poll(0):
             return True, True
         return False, True
+
+    def _read_resident(self) -> bool:
+        """Read the child's resident set (at most every ``_WATCH_S`` s); beyond the cap, kill
+        the child: ``True`` when that (or what it had sent already) ends the computation."""
+        cap, t = self._max_memory, time.monotonic()
+        if cap is None or t - self._t_read < _WATCH_S:
+            return False
+        self._t_read = t
+        space, resident = _statm(f"/proc/{self._proc.pid}/statm")  # zeros once it has ended
+        out = self._out
+        out.peak_bytes = max(out.peak_bytes, space)
+        out.peak_rss_bytes = max(out.peak_rss_bytes, resident)
+        self._resident = resident or self._resident
+        if resident <= cap:
+            return False
+        self._proc.kill()
+        for _ in range(1000):  # an answer it had sent already counts
+            if not self._recv.poll(0):
+                break
+            if self._handle():
+                return True
+        out.status, out.detail = "memory", _over_cap(resident, cap)
+        return True
 
     def _handle(self) -> bool:
         """Read and handle one message; ``True`` when it ends the computation."""
@@ -365,6 +480,7 @@ class LimitedJob:
         elif kind == "size":
             out.peak_bytes = max(out.peak_bytes, int(payload[0]))
             out.peak_rss_bytes = max(out.peak_rss_bytes, int(payload[1]))
+            self._resident = int(payload[2])
         elif kind in ("out", "err"):
             (sys.stdout if kind == "out" else sys.stderr).write(payload)
         elif kind == "ok":
@@ -375,6 +491,7 @@ class LimitedJob:
             return True
         elif kind == "memory":
             out.status = "memory"
+            out.detail = str(payload or "out of memory")
             return True
         return False
 
@@ -393,9 +510,14 @@ class LimitedJob:
         if out.status == "died" and not out.detail:
             code = proc.exitcode
             out.detail = f"exit code {code}" if code is None or code >= 0 else f"signal {-code}"
-            if cap is not None and _near(out.peak_bytes, cap):
-                out.status = "memory"  # native code ran out of memory under the cap and exited
-                out.detail += f" at {format_bytes(out.peak_bytes)} of {format_bytes(cap)}"
+            if cap is not None and code == _CAP_EXIT:  # its thread stopped it at the cap
+                out.status = "memory"
+                out.detail = f"resident set above the cap {format_bytes(cap)} ({out.detail})"
+            elif cap is not None and _near(out.peak_bytes, stop := backstop(cap)):
+                out.status = "memory"  # native code ran out of address space and exited
+                why = out.detail
+                out.detail = _at_backstop(out.peak_bytes, stop, self._resident, cap)
+                out.detail += f", {why}"
             elif cap is not None and code is not None and code < 0:
                 out.detail += " (possibly the memory limit)"
         self._result = out
@@ -411,7 +533,7 @@ def start_limited(
     **kwargs: Any,
 ) -> LimitedJob:
     """Start ``fn(*args, **kwargs)`` in a child process, killed ``timeout`` seconds from now,
-    with its address space capped at ``max_memory`` bytes; returns at once. ``fn``'s result
+    with its resident set capped at ``max_memory`` bytes; returns at once. ``fn``'s result
     must pickle. ``start_method``: see the module docstring (``"spawn"`` also needs ``fn``,
     its arguments and what it raises to pickle). ``log``: the child's output (file descriptors
     1 and 2) is appended to this file instead of going to the parent's streams. A daemonic
@@ -441,7 +563,7 @@ def run_limited(
     **kwargs: Any,
 ) -> Limited:
     """Run ``fn(*args, **kwargs)`` in a child process (forked unless ``start_method`` says
-    otherwise), killed after ``timeout`` seconds, with its address space capped at
+    otherwise), killed after ``timeout`` seconds, with its resident set capped at
     ``max_memory`` bytes; ``fn``'s result must pickle. Blocks; :func:`start_limited` is the
     non-blocking form."""
     job = start_limited(

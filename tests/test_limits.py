@@ -6,7 +6,9 @@ non-finite parameters and directories."""
 from __future__ import annotations
 
 import json
+import mmap
 import os
+import re
 import time
 
 import numpy as np
@@ -14,7 +16,7 @@ import pytest
 
 from abocd.cli import main
 from synthesis.engines.ltlsynt.knowledge import ltlsynt_knowledge
-from synthesis.limits import parse_memory, run_limited, start_limited
+from synthesis.limits import backstop, parse_memory, run_limited, start_limited
 
 ENV = "ABoCD-PointTiles-v0"
 # three request-grant pairs whose parity automaton Spot needs many seconds to determinize
@@ -68,6 +70,75 @@ def test_a_spawned_child_gives_the_same_verdicts() -> None:
     assert big.status == "memory"
     with pytest.raises(ValueError, match="start_method"):
         start_limited(_allocate, 1, start_method="thread")
+
+
+def _resident() -> int:
+    """This process's resident set in bytes (a forked child starts at most at it)."""
+    with open("/proc/self/statm", encoding="ascii") as fh:
+        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def _touch(total: int, then_hold_the_gil: bool = False) -> int:
+    """Allocate and write ``total`` bytes in 16 MiB pieces (resident, unlike a reservation)."""
+    keep = [np.ones(16 << 20, dtype=np.uint8) for _ in range(total >> 24)]
+    if then_hold_the_gil:  # C code that never lets the child's own thread run
+        sum(range(10**12))
+    return len(keep)
+
+
+def _reserve(size: int) -> int:
+    """Reserve ``size`` bytes of address space twice (an anonymous map, a numpy array) without
+    touching them, as numpy, numba and Spot do."""
+    m = mmap.mmap(-1, size)
+    a = np.empty(size, dtype=np.uint8)
+    time.sleep(0.3)  # the resident set is read meanwhile
+    return len(m) + a.size
+
+
+def _reserve_without_end() -> None:
+    keep = []
+    while True:
+        keep.append(mmap.mmap(-1, 256 << 20))
+
+
+RESIDENT_AT_CAP = r"resident set [0-9.]+ [MG]iB reached the cap [0-9.]+ [MG]iB"
+
+
+def test_the_memory_cap_is_on_the_resident_set() -> None:
+    """1 GiB touched under a cap 150 MiB above this process: stopped at the cap, by resident
+    set; 2 x 2 GiB only reserved under a 300 MiB-higher cap: not stopped (the old address-space
+    cap refused it)."""
+    cap = _resident() + (150 << 20)
+    t0 = time.perf_counter()
+    touched = run_limited(_touch, 1 << 30, max_memory=cap, timeout=60)
+    assert touched.status == "memory" and re.fullmatch(RESIDENT_AT_CAP, touched.detail), touched
+    assert cap <= touched.peak_rss_bytes < cap + (400 << 20) and time.perf_counter() - t0 < 20
+    reserved = run_limited(_reserve, 2 << 30, max_memory=_resident() + (300 << 20), timeout=60)
+    assert reserved.status == "ok" and reserved.value == 4 << 30, reserved
+    assert reserved.peak_bytes > 4 << 30 and reserved.peak_rss_bytes < _resident() + (300 << 20)
+    spawned = run_limited(_touch, 1 << 30, max_memory=cap, timeout=60, start_method="spawn")
+    assert spawned.status == "memory" and re.fullmatch(RESIDENT_AT_CAP, spawned.detail)
+
+
+def test_the_parent_enforces_the_cap_when_the_child_holds_the_gil() -> None:
+    cap = _resident() + (150 << 20)
+    lim = run_limited(_touch, 600 << 20, True, max_memory=cap, timeout=60)
+    assert lim.status == "memory" and re.fullmatch(RESIDENT_AT_CAP, lim.detail), lim
+    assert lim.seconds < 20
+
+
+def test_an_address_space_runaway_hits_the_backstop_and_says_so() -> None:
+    cap = _resident() + (300 << 20)
+    stop = backstop(cap)
+    assert stop == cap + (8 << 30)
+    lim = run_limited(_reserve_without_end, max_memory=cap, timeout=60)
+    assert lim.status == "memory", lim
+    assert re.fullmatch(
+        r"address-space reservation of [0-9.]+ GiB hit the backstop [0-9.]+ GiB "
+        r"\(resident [0-9.]+ MiB, below the cap [0-9.]+ MiB\)",
+        lim.detail,
+    ), lim.detail
+    assert lim.peak_rss_bytes < cap
 
 
 def _nested() -> bool | None:
@@ -128,16 +199,12 @@ def test_synthesize_timeout_holds_for_the_whole_command(tmp_path, capsys) -> Non
     assert "unknown: timeout after 3 s" in capsys.readouterr().err
 
 
-def _address_space_mib() -> int:
-    with open("/proc/self/statm", encoding="ascii") as fh:
-        return int(fh.read().split()[0]) * os.sysconf("SC_PAGE_SIZE") >> 20
-
-
 def test_memory_limit_is_a_verdict_with_its_own_exit_code(tmp_path, capsys) -> None:
     """The SAT engine on ABoCD-Tiles-v0 needs gigabytes; 150 MiB more than this process holds
-    already ends it with the memory verdict (the child inherits the parent's address space)."""
+    already ends it with the memory verdict (a forked child starts with the parent's pages)."""
     out, rep = tmp_path / "c.json", tmp_path / "r.json"
-    cap = f"{_address_space_mib() + 150}M"
+    cap_mib = (_resident() >> 20) + 150
+    cap = f"{cap_mib}M"
     code = main(
         [
             "synthesize",
@@ -156,8 +223,11 @@ def test_memory_limit_is_a_verdict_with_its_own_exit_code(tmp_path, capsys) -> N
         ]
     )
     assert code == 3 and not out.exists()
-    assert "unknown: memory limit" in capsys.readouterr().err
-    assert json.loads(rep.read_text())["stopped"] == "memory"
+    err = capsys.readouterr().err
+    assert re.search(r"unknown: memory limit: " + RESIDENT_AT_CAP + r" \(in \w+", err), err
+    report = json.loads(rep.read_text())
+    assert report["stopped"] == "memory" and re.fullmatch(RESIDENT_AT_CAP, report["detail"])
+    assert report["peak_rss_mib"] >= cap_mib
 
 
 @pytest.mark.parametrize(

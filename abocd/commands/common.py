@@ -96,8 +96,9 @@ def add_limit_arguments(p: argparse.ArgumentParser) -> None:
         type=_memory_arg,
         default=None,
         metavar="SIZE",
-        help="memory limit, e.g. 4G or 500M (default: 60%% of the machine's memory, at most 8G); "
-        "beyond it the verdict is 'unknown: memory limit' (exit 3)",
+        help="memory limit on the resident set (RAM in use, not reserved address space), e.g. "
+        "4G or 500M (default: 60%% of the machine's memory, at most 8G); beyond it the "
+        "verdict is 'unknown: memory limit' (exit 3), with the resident set it reached",
     )
 
 
@@ -274,10 +275,14 @@ def limit_exit(
         )
         return EXIT_FAIL
     if lim.status == "memory":
-        print(
-            f"abocd {command}: unknown: memory limit of {format_bytes(cap)} reached (in {stage})",
-            file=sys.stderr,
+        # the detail names the resident set and the cap (or the address-space backstop)
+        peak = format_bytes(lim.peak_rss_bytes)
+        why = (
+            f": {lim.detail}"
+            if lim.detail
+            else f" of {format_bytes(cap)} reached (resident peak {peak})"
         )
+        print(f"abocd {command}: unknown: memory limit{why} (in {stage})", file=sys.stderr)
         return EXIT_MEMORY
     print(
         f"abocd {command}: unknown: the computation ended without an answer ({lim.detail}, "

@@ -6,7 +6,7 @@ limit was reached or the abstraction would need more ("unknown: memory limit").
 
 ``--timeout`` and ``--max-memory`` hold for the whole run (abstraction, automata, engine,
 certificate): :func:`synthesis.pipeline.start_pipeline` runs it in a child process that is
-killed at the deadline and whose address space is capped.
+killed at the deadline and whose resident set is capped (:mod:`synthesis.limits`).
 """
 
 from __future__ import annotations

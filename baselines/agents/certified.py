@@ -91,7 +91,8 @@ def _failure_reason(outcome: PipelineOutcome) -> str:
     if verdict == "memory":
         if outcome.error is not None:
             return f"synthesis failed: unknown: memory limit: {outcome.error}"
-        return f"synthesis failed: unknown: memory limit reached (in {stage})"
+        why = f": {lim.detail}" if lim.detail else f" reached, resident peak {lim.peak_rss_mib} MiB"
+        return f"synthesis failed: unknown: memory limit{why} (in {stage})"
     if verdict == "error":
         return f"synthesis failed: {type(outcome.error).__name__}: {str(outcome.error)[:200]}"
     return f"synthesis failed: the computation ended without an answer ({lim.detail}, in {stage})"

@@ -151,7 +151,10 @@ class PipelineJob:
             "timeout": self.options.timeout_s,
             "max_memory": self.options.max_memory,
             "seconds": round(lim.seconds, 4),
+            "peak_rss_mib": lim.peak_rss_mib,  # the resident peak (what max_memory caps)
         }
+        if lim.detail:
+            report["detail"] = lim.detail
         if self.report_path is not None:
             try:
                 write_json_atomic(self.report_path, report)
@@ -185,7 +188,7 @@ def start_pipeline(
 ) -> PipelineJob:
     """Start :func:`run_and_write` in a child process and return at once.
 
-    The child's address space is capped at ``options.max_memory`` (default:
+    The child's resident set is capped at ``options.max_memory`` (default:
     :func:`synthesis.limits.default_max_memory`, which also bounds the abstraction) and it is
     killed shortly after the run's deadline (``options.timeout_s`` counts from now). It writes
     the controller file (only when certified) and the report; after a stop (timeout, memory,

@@ -38,7 +38,7 @@ class SynthesisOptions:
     ``time.monotonic()`` (the same clock in a child process); the earlier one holds, and the
     engine stops early enough for the report to be written. ``max_memory``: bytes; the
     abstraction is refused up front when it would need more (a background job also caps the
-    child's address space at it). ``show_progress``: the stages' own progress displays (bars,
+    child's resident set at it). ``show_progress``: the stages' own progress displays (bars,
     the engine's rounds) on stderr; the pipeline's messages go to the progress callback.
     """
 
