@@ -11,6 +11,7 @@ from typing import NoReturn
 # Subcommand modules under abocd.commands, in the order ``abocd --help`` lists them.
 COMMANDS = (
     "envs",
+    "random_floor",
     "abstract",
     "synthesize",
     "verify",
