@@ -4,15 +4,23 @@ The check walks the knowledge sets reachable under the shield, recomputing every
 from the finite system with its own per-state set arithmetic (Python sets, one state and one
 observation at a time), and asserts the inductive invariant that makes the shield sound:
 
-1. every initial knowledge set (the initial states producing observation ``o``) is the one the
-   shield starts from, and it is winning (some input allowed);
-2. every reachable knowledge set is safe: none of its states may satisfy the unsafe proposition;
-3. every input the shield allows is enabled in every state of the set;
-4. for every allowed input and every observation some successor state can produce, the
-   recomputed successor knowledge set equals the shield's successor entry and is winning.
+1. every initial knowledge set (the initial states producing observation ``o``) is contained in
+   the set the shield starts from, and that set is winning (some input allowed);
+2. every reachable stored set is safe: none of its states may satisfy the unsafe proposition;
+3. every input the shield allows is enabled in every state of the stored set;
+4. for every allowed input and every observation some successor state of the *stored* set can
+   produce, the shield's successor entry contains the recomputed successor of the stored set
+   (``post(stored, u) & H^-1(o)``) and is winning.
 
-So every run that follows the shield stays in safe knowledge sets forever, and (by the
-abstraction's soundness) the robot never satisfies the unsafe proposition.
+Why a superset is enough. Call a stored set *sound* for a run when it contains the run's exact
+knowledge (the states consistent with its observations and inputs). By 1 the first stored set
+is sound. If stored ``S`` contains the exact ``K`` then ``post(K, u) & H^-1(o)`` lies in
+``post(S, u) & H^-1(o)``, which by 4 lies in the successor entry: soundness is inductive, and
+the true state (always in ``K`` for a sound abstraction) is always in the stored set. So by 2
+the run never reaches an unsafe state, by 3 no allowed input is ever disabled, and by 4 (and
+the observation being one that the true successor produces) the shield always has a next set.
+Supersets make the shield more conservative, never more permissive. With ``exact=True`` the
+check asks for equality instead (the exact knowledge-set shield).
 """
 
 from __future__ import annotations
@@ -25,12 +33,14 @@ from synthesis.finite_system import FiniteSystem
 
 @dataclass(frozen=True)
 class ShieldCheck:
-    """The verdict: ``ok`` and, when not, the first problem found; sets and pairs visited."""
+    """The verdict: ``ok`` and, when not, the first problem found; sets and pairs visited, and
+    how many entries held a strict superset of the recomputed knowledge set."""
 
     ok: bool
     reason: str | None
     reachable_sets: int
     checked_pairs: int
+    enlarged: int = 0
 
 
 def _knowledge_by_observation(system: FiniteSystem, states: set[int]) -> dict[int, frozenset]:
@@ -41,8 +51,9 @@ def _knowledge_by_observation(system: FiniteSystem, states: set[int]) -> dict[in
     return {o: frozenset(v) for o, v in out.items()}
 
 
-def check_shield(system: FiniteSystem, shield: object) -> ShieldCheck:
-    """Check ``shield`` (a :class:`synthesis.shield.Shield`) against ``system``."""
+def check_shield(system: FiniteSystem, shield: object, *, exact: bool = False) -> ShieldCheck:
+    """Check ``shield`` (a :class:`synthesis.shield.Shield`) against ``system``; ``exact``:
+    every entry must be the recomputed knowledge set itself, not a superset of it."""
     sets = shield.sets
     allowed = shield.allowed
     unsafe = shield.unsafe
@@ -52,15 +63,20 @@ def check_shield(system: FiniteSystem, shield: object) -> ShieldCheck:
     seen: set[int] = set()
     todo: deque[int] = deque()
     pairs = 0
+    enlarged = 0
 
     def fail(reason: str) -> ShieldCheck:
-        return ShieldCheck(False, reason, len(seen), pairs)
+        return ShieldCheck(False, reason, len(seen), pairs, enlarged)
 
     def admit(i: int | None, expect: frozenset, where: str) -> str | None:
+        nonlocal enlarged
         if i is None:
             return f"{where}: the shield has no knowledge set for it"
-        if not 0 <= i < len(sets) or frozenset(sets[i]) != expect:
-            return f"{where}: the shield's knowledge set {i} is not the recomputed one"
+        stored = frozenset(sets[i]) if 0 <= i < len(sets) else frozenset()
+        if not expect <= stored or (exact and stored != expect):
+            wanted = "" if exact else " nor a superset of it"
+            return f"{where}: the shield's knowledge set {i} is not the recomputed one{wanted}"
+        enlarged += int(stored != expect)
         if not any(bool(a) for a in allowed[i]):
             return f"{where}: knowledge set {i} allows no input (not winning)"
         if i not in seen:
@@ -73,8 +89,10 @@ def check_shield(system: FiniteSystem, shield: object) -> ShieldCheck:
             return fail(err)
     while todo:
         i = todo.popleft()
-        states = frozenset(sets[i])
+        states = frozenset(int(x) for x in sets[i])
         for x in states:
+            if not 0 <= x < system.n_states:
+                return fail(f"knowledge set {i} names state {x}, which is not in the system")
             if bool(system.pred_may[x, p]):
                 return fail(f"knowledge set {i} contains state {x}, which may be {unsafe}")
         for u in range(system.n_inputs):
@@ -91,4 +109,4 @@ def check_shield(system: FiniteSystem, shield: object) -> ShieldCheck:
                 nxt = shield.successor.get((i, u, o))
                 if (err := admit(nxt, k, f"set {i}, input {u}, observation {o}")) is not None:
                     return fail(err)
-    return ShieldCheck(True, None, len(seen), pairs)
+    return ShieldCheck(True, None, len(seen), pairs, enlarged)

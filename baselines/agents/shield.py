@@ -1,9 +1,10 @@
 """The certified safety shield as a Gymnasium wrapper with an SB3-contrib action mask.
 
 :class:`ShieldWrapper` builds (once per process and abstraction) the partial-observation safety
-shield of :mod:`synthesis.shield` for ``G !obstacle`` on the environment's own control problem,
-re-checks it with the independent :func:`synthesis.shield_check.check_shield` (a shield that
-fails the check is never used), tracks the knowledge set online from the sensor readings and
+shield of :mod:`synthesis.shield` for ``G !obstacle`` on the environment's own control problem
+(exact knowledge sets, or box hulls of them where the exact game is too large), re-checks it
+with the independent :func:`synthesis.shield_check.check_shield` (a shield that fails the
+check is never used), tracks the knowledge set online from the sensor readings and
 
 - exposes ``action_masks()`` (the interface of ``sb3_contrib.MaskablePPO``): the inputs whose
   every successor knowledge set stays in the winning region;
@@ -28,6 +29,11 @@ from synthesis.shield_check import check_shield
 _CACHE: dict[str, Shield] = {}
 """Checked shields of this process, keyed by abstraction digest and unsafe proposition."""
 
+EXACT_SETS = 150_000
+"""Exact knowledge sets explored before the shield falls back to box hulls (``knowledge="auto"``
+of :func:`synthesis.shield.build_shield`): Tiles-v0 needs 76,240 and NoisyPosition-v0 31,212, so
+both keep their exact shields; PaperTiles-v0 does not close and gets the hull shield."""
+
 
 def certified_shield(problem: ControlProblem, unsafe: str = "obstacle") -> Shield:
     """The checked shield of ``problem``, built once per process and abstraction
@@ -37,8 +43,8 @@ def certified_shield(problem: ControlProblem, unsafe: str = "obstacle") -> Shiel
     system = abstract_problem(problem)
     key = f"{system.digest()}:{unsafe}"
     if key not in _CACHE:
-        shield = build_shield(system, unsafe)
-        verdict = check_shield(system, shield)
+        shield = build_shield(system, unsafe, knowledge="auto", exact_sets=EXACT_SETS)
+        verdict = check_shield(system, shield, exact=shield.representation == "exact")
         if not verdict.ok:
             raise ShieldError(f"the shield failed its independent check: {verdict.reason}")
         shield.stats["checked_sets"] = verdict.reachable_sets
