@@ -177,3 +177,41 @@ def test_position_store_interns_equal_keys_once():
     t = next(iter(seen))
     assert store.knowledge(p).tolist() == list(t[1 : 1 + t[0]])
     assert store.breakpoint(p).tolist() == list(t[1 + t[0] :])
+
+
+def _paper3x3_ongrid():
+    import gymnasium as gym
+
+    import abocd_gym  # noqa: F401
+    from synthesis.abstraction.problem_abstraction import abstract_problem
+
+    env = gym.make("ABoCD-Tiles-v0", layout="paper3x3_ongrid")
+    problem = env.unwrapped.control_problem
+    env.close()
+    return abstract_problem(problem), problem.formula
+
+
+def test_auto_moves_on_to_hulls_when_exact_knowledge_does_not_close(monkeypatch) -> None:
+    import synthesis.engines.knowledge.solve as knowledge_solve
+
+    system, formula = _paper3x3_ongrid()
+    # one reading per cell (tile edges on the grid): auto starts with exact knowledge
+    assert not (np.asarray(system.observations).sum(axis=1) > 1).any()
+    full = solve(system, formula, timeout=120)
+    assert full.realizable and "attempts" not in full.report  # closed within the budget
+    assert full.report["knowledge"] == "exact"
+    monkeypatch.setattr(knowledge_solve, "EXACT_FIRST_POSITIONS", 50)
+    res = solve(system, formula, timeout=120)
+    first, second = res.report["attempts"][:2]
+    assert first == {
+        "knowledge": "exact",
+        "realizable": None,
+        "positions": first["positions"],
+        "stopped": "max_positions",
+    }
+    assert second["knowledge"] == "hull"
+    assert res.realizable and res.report["knowledge"] == "hull"
+    assert certify(system, res.mealy, formula).ok
+    # explicit settings are not overridden
+    exact = solve(system, formula, timeout=120, knowledge="exact")
+    assert "attempts" not in exact.report and exact.report["knowledge"] == "exact"

@@ -61,8 +61,10 @@ largest full-observation distance of its owing runs to their next accepting tran
 admissible bound, plus ``|K| // frontier_weight`` (``heuristic="distance"``). With
 ``batch_fraction > 0`` the cheapest successors of the expanded positions are expanded
 speculatively as well. ``"auto"`` picks hulls, the distance heuristic and no speculation for a
-colour sensor (few observations) on a grid, exact knowledge, the size heuristic and batches of
-a quarter otherwise. The search stops as soon as the initial position is decided. Positions are
+colour sensor (few observations) on a grid where some cell reads several colours; exact
+knowledge, the size heuristic and batches of a quarter otherwise, except that a colour sensor on
+a grid moves on to hulls when the exact game has not closed within
+``EXACT_FIRST_POSITIONS`` positions (:mod:`synthesis.engines.knowledge.solve`). The search stops as soon as the initial position is decided. Positions are
 interned in one flat hashed arena (:mod:`synthesis.engines.knowledge.store`).
 
 Controller. The memory of the extracted Mealy machine is the position the controller is in after

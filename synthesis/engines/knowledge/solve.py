@@ -15,6 +15,17 @@ from synthesis.engines.result import SynthesisResult
 from synthesis.finite_system import FiniteSystem
 from synthesis.resources import peak_rss_mib
 
+EXACT_FIRST_POSITIONS = 100_000
+"""On a colour sensor whose cells each read one colour, ``knowledge="auto"`` first plays the
+exact game up to this many positions (about 4 s): small floors close there (``ABoCD-Tiles-v0``
+in 24,761), and larger ones go on with hulls. Measured on random floors outside the benchmark's
+seeds (``docs/random_floors.md``): seeds 1001 and 1014 took 26 and 25 s with exact knowledge
+alone, 8.2 and 4.7 s with hulls."""
+
+
+def _colour_like(system: FiniteSystem) -> bool:
+    return system.n_observations <= 64 and HullGeometry.of(system) is not None
+
 
 def _auto_settings(
     system: FiniteSystem, knowledge: str, heuristic: str, batch_fraction: float | None
@@ -23,11 +34,12 @@ def _auto_settings(
     abstraction with few observations (a colour sensor) where some cell may emit several of them
     (tile edges off the grid: exact knowledge then comes in very many shapes); exact knowledge,
     the size heuristic and speculative batches otherwise (one reading per cell, or a position
-    sensor: small knowledge, many observations)."""
-    colour_like = system.n_observations <= 64 and HullGeometry.of(system) is not None
+    sensor: small knowledge, many observations). With a colour sensor and one reading per cell,
+    :func:`solve` moves on to hulls when the exact game does not close within
+    :data:`EXACT_FIRST_POSITIONS` positions."""
     ambiguous = bool((np.asarray(system.observations).sum(axis=1) > 1).any())
     if knowledge == "auto":
-        knowledge = "hull" if colour_like and ambiguous else "exact"
+        knowledge = "hull" if _colour_like(system) and ambiguous else "exact"
     if heuristic == "auto":
         heuristic = "distance" if knowledge == "hull" else "size"
     if batch_fraction is None:
@@ -138,9 +150,19 @@ def solve(
         )
         return res
     deadline = None if timeout is None else t0 + timeout
+    # auto on a colour sensor with one reading per cell: exact first, within a position budget
+    exact_first = (
+        knowledge == "auto"
+        and heuristic == "auto"
+        and batch_fraction is None
+        and frontier_weight is None
+        and max_positions is None
+        and _colour_like(system)
+    )
     knowledge, heuristic, batch_fraction = _auto_settings(
         system, knowledge, heuristic, batch_fraction
     )
+    exact_first = exact_first and knowledge == "exact"
     if frontier_weight is None:
         frontier_weight = 1 if heuristic == "distance" else 64
     geometry = HullGeometry.of(system) if knowledge == "hull" else None
@@ -156,7 +178,7 @@ def solve(
             dba,
             deadline=deadline,
             progress=progress,
-            max_positions=max_positions,
+            max_positions=EXACT_FIRST_POSITIONS if exact_first else max_positions,
             frontier_weight=frontier_weight,
             batch_fraction=batch_fraction,
             minimize=minimize,
@@ -169,6 +191,21 @@ def solve(
         attempts.append(
             {k: report.get(k) for k in ("knowledge", "realizable", "positions", "stopped")}
         )
+        if exact_first:
+            exact_first = False
+            if verdict is None and report.get("stopped") == "max_positions":
+                # the exact game did not close within its budget: hulls next (a hull loss then
+                # falls back to the exact game with the remaining time, as below)
+                if progress:
+                    print(
+                        f"[knowledge] exact knowledge open after {EXACT_FIRST_POSITIONS:,} "
+                        "positions: box hulls next",
+                        file=sys.stderr,
+                    )
+                geometry = HullGeometry.of(system)
+                heuristic, frontier_weight, batch_fraction = "distance", 1, 0.0
+                continue
+            break
         if geometry is None or verdict is not False:
             break
         # the hull game is lost: that proves nothing. A loss is likely, so first try to refute
