@@ -263,6 +263,25 @@ def _write_atomic(path: Path, text: str) -> None:
     tmp.replace(path)
 
 
+def check_run_options(
+    ap: argparse.ArgumentParser, engines: list[str], max_memory: str, timeout: float
+) -> None:
+    """Refuse (``ap.error``) an unknown engine, a bad memory size or a timeout that is not
+    positive."""
+    from synthesis.engines.registry import ENGINES
+    from synthesis.limits import parse_memory
+
+    for e in engines:
+        if e not in ENGINES:
+            ap.error(f"unknown engine {e!r}; known: {', '.join(sorted(ENGINES))}")
+    try:
+        parse_memory(max_memory)
+    except ValueError as exc:
+        ap.error(str(exc))
+    if not (timeout > 0):
+        ap.error("--timeout must be positive")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument(
@@ -299,19 +318,8 @@ def main(argv: list[str] | None = None) -> int:
         _write_atomic(Path(args.md), markdown(doc["rows"]))
         plot(doc["rows"], Path(args.plot), _title(doc))
         return 0
-    from synthesis.engines.registry import ENGINES
-    from synthesis.limits import parse_memory
-
     engines = args.engine or ["knowledge"]
-    for e in engines:
-        if e not in ENGINES:
-            ap.error(f"unknown engine {e!r}; known: {', '.join(sorted(ENGINES))}")
-    try:
-        parse_memory(args.max_memory)
-    except ValueError as exc:
-        ap.error(str(exc))
-    if not (args.timeout > 0):
-        ap.error("--timeout must be positive")
+    check_run_options(ap, engines, args.max_memory, args.timeout)
     stems = [file_stem(layout) for layout in args.layouts]
     same = sorted({s for s in stems if stems.count(s) > 1})
     if same:

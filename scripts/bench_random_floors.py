@@ -32,7 +32,13 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_paper_layouts import MARKERS, _fmt, _write_atomic, run_one  # noqa: E402
+from bench_paper_layouts import (  # noqa: E402
+    MARKERS,
+    _fmt,
+    _write_atomic,
+    check_run_options,
+    run_one,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 SEEDS = tuple(range(60))
@@ -201,17 +207,7 @@ def main(argv: list[str] | None = None) -> int:
         _write(doc, args)
         plot(doc, Path(args.plot))
         return 0
-    from synthesis.engines.registry import ENGINES
-    from synthesis.limits import parse_memory
-
-    if args.engine not in ENGINES:
-        ap.error(f"unknown engine {args.engine!r}; known: {', '.join(sorted(ENGINES))}")
-    try:
-        parse_memory(args.max_memory)
-    except ValueError as exc:
-        ap.error(str(exc))
-    if not (args.timeout > 0):
-        ap.error("--timeout must be positive")
+    check_run_options(ap, [args.engine], args.max_memory, args.timeout)
     if any(s < 0 for s in args.seeds):
         ap.error("--seeds must be non-negative")
     doc: dict[str, Any] = {

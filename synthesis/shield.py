@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -162,12 +163,16 @@ class _Sets:
         return i
 
 
-def _explore_exact(system: FiniteSystem, bad: Array, max_sets: int) -> _Game:
-    """Every exact knowledge set reachable from the initial ones, with its successors."""
-    t0 = time.perf_counter()
-    store = _Sets(~bad, max_sets)
+def _explore_sets(
+    system: FiniteSystem,
+    store: _Sets,
+    widen: Callable[[tuple[int, ...], int], tuple[int, ...]],
+    leaves: Callable[[Array], bool],
+) -> tuple[dict[int, int], _Edges]:
+    """Every knowledge set reachable from the initial ones (each widened by ``widen(set,
+    observation)``), with its successors; an input whose post ``leaves`` is not offered."""
     initial = {
-        o: store.intern(k)
+        o: store.intern(widen(k, o))
         for o, k in _split(system, np.asarray(system.initial, dtype=np.int64)).items()
     }
     edges: _Edges = {}
@@ -179,12 +184,19 @@ def _explore_exact(system: FiniteSystem, bad: Array, max_sets: int) -> _Game:
         row: list[dict[int, int] | None] = []
         for u in range(system.n_inputs):
             post = _post(system, cells, u)
-            row.append(
-                None
-                if post is None
-                else {o: store.intern(k) for o, k in _split(system, post).items()}
-            )
+            if post is None or leaves(post):
+                row.append(None)
+                continue
+            row.append({o: store.intern(widen(k, o)) for o, k in _split(system, post).items()})
         edges[i] = row
+    return initial, edges
+
+
+def _explore_exact(system: FiniteSystem, bad: Array, max_sets: int) -> _Game:
+    """Every exact knowledge set reachable from the initial ones, with its successors."""
+    t0 = time.perf_counter()
+    store = _Sets(~bad, max_sets)
+    initial, edges = _explore_sets(system, store, lambda k, o: k, lambda post: False)
     stats: dict[str, object] = {"explore_seconds": round(time.perf_counter() - t0, 3)}
     return store.sets, store.safe, initial, edges, stats
 
@@ -240,22 +252,7 @@ def _explore_hull(system: FiniteSystem, bad: Array, max_sets: int) -> _Game:
         return tuple(buf[:w].tolist())
 
     store = _Sets(win, max_sets)
-    start = _split(system, np.asarray(system.initial, dtype=np.int64))
-    initial = {o: store.intern(hull(k, o)) for o, k in start.items()}
-    edges: _Edges = {}
-    while store.queue:
-        i = store.queue.popleft()
-        if not store.safe[i]:
-            continue
-        cells = np.asarray(store.sets[i], dtype=np.int64)
-        row: list[dict[int, int] | None] = []
-        for u in range(system.n_inputs):
-            post = _post(system, cells, u)
-            if post is None or not win[post].all():
-                row.append(None)
-                continue
-            row.append({o: store.intern(hull(k, o)) for o, k in _split(system, post).items()})
-        edges[i] = row
+    initial, edges = _explore_sets(system, store, hull, lambda post: not win[post].all())
     return (
         store.sets,
         store.safe,

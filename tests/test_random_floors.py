@@ -120,3 +120,68 @@ def test_the_environment_takes_a_random_floor(tmp_path: Path) -> None:
     obs, info = env.reset(seed=0)
     assert env.unwrapped.layout.name == "random0002"
     env.close()
+
+
+def _bench():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "bench_random_floors", ROOT / "scripts" / "bench_random_floors.py"
+    )
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _row(seed: int, verdict: str, seconds: float, mib: float, kind: str = "random") -> dict:
+    return {
+        "seed": seed,
+        "kind": kind,
+        "tile_edges": "on",
+        "region_edges": "off",
+        "layout": f"random{seed:04d}",
+        "cells": 9216,
+        "ambiguous": 100 * seed,
+        "ambiguous_share": seed / 100,
+        "verdict": verdict,
+        "seconds": seconds,
+        "peak_mib": mib,
+        "knowledge_sets": None,
+        "positions": None,
+        "controller_states": None,
+        "certificate": None,
+    }
+
+
+def test_the_benchmark_counts_every_floor_and_the_goal(tmp_path: Path) -> None:
+    bench = _bench()
+    assert tuple(range(60)) == bench.SEEDS
+    rows = [
+        _row(0, "certified", 10.0, 500.0),
+        _row(1, "unrealizable", 70.0, 500.0, "lookalike"),  # decided, past the goal's 60 s
+        _row(2, "certified", 20.0, 3000.0),  # decided, past the goal's 2 GiB
+        _row(3, "undecided: timeout", 60.2, 900.0, "periodic3"),
+    ]
+    s = bench.summary(rows)
+    assert (s["floors"], s["decided"], s["certified"], s["unrealizable"]) == (4, 3, 2, 1)
+    assert s["within_goal"] == 1 and s["decided_share"] == 0.75
+    assert s["median_seconds"] == 40.1 and s["median_seconds_decided"] == 20.0
+    assert s["kinds"]["random"] == {"floors": 2, "decided": 2}
+    assert s["kinds"]["periodic3"] == {"floors": 1, "decided": 0}
+    doc = {
+        "engine": "knowledge",
+        "limits": {"timeout_s": 60.0, "max_memory": "4G"},
+        "date": "2026-12-21",
+        "load": "1.0-2.0",
+        "rows": rows,
+    }
+    out = tmp_path / "r.json"
+    out.write_text(__import__("json").dumps(doc))
+    md, png = tmp_path / "r.md", tmp_path / "r.png"
+    argv = ["--replot", "--out", str(out), "--md", str(md), "--plot", str(png)]
+    assert bench.main(argv) == 0
+    text = md.read_text()
+    assert text.startswith("3 of 4 floors decided (2 certified, 1 unrealizable); 1 within 60 s")
+    assert "| random | 2 | 2 |" in text and "| periodic3 | 1 | 0 |" in text  # per kind
+    assert all(f"| {r['seed']} | {r['kind']} |" in text for r in rows)  # every seed
+    assert png.stat().st_size > 10_000
