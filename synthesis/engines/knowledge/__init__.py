@@ -64,8 +64,9 @@ speculatively as well. ``"auto"`` picks hulls, the distance heuristic and no spe
 colour sensor (few observations) on a grid where some cell reads several colours; exact
 knowledge, the size heuristic and batches of a quarter otherwise, except that a colour sensor on
 a grid moves on to hulls when the exact game has not closed within
-``EXACT_FIRST_POSITIONS`` positions (:mod:`synthesis.engines.knowledge.solve`). The search stops as soon as the initial position is decided. Positions are
-interned in one flat hashed arena (:mod:`synthesis.engines.knowledge.store`).
+``EXACT_FIRST_POSITIONS`` positions (:mod:`synthesis.engines.knowledge.solve`). The search
+stops as soon as the initial position is decided. Positions are interned in one flat hashed
+arena (:mod:`synthesis.engines.knowledge.store`).
 
 Controller. The memory of the extracted Mealy machine is the position the controller is in after
 its move (``(K, O)`` and input); on an observation it moves to the next position and outputs the
