@@ -134,8 +134,9 @@ def test_an_address_space_runaway_hits_the_backstop_and_says_so() -> None:
     lim = run_limited(_reserve_without_end, max_memory=cap, timeout=60)
     assert lim.status == "memory", lim
     assert re.fullmatch(
+        # units follow the sizes: the test process alone is about 1 GiB in the full suite
         r"address-space reservation of [0-9.]+ GiB hit the backstop [0-9.]+ GiB "
-        r"\(resident [0-9.]+ MiB, below the cap [0-9.]+ MiB\)",
+        r"\(resident [0-9.]+ [KMG]iB, below the cap [0-9.]+ [KMG]iB\)",
         lim.detail,
     ), lim.detail
     assert lim.peak_rss_bytes < cap
