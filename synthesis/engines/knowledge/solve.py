@@ -23,12 +23,12 @@ seeds (``docs/random_floors.md``): seeds 1001 and 1014 took 26 and 25 s with exa
 alone, 8.2 and 4.7 s with hulls."""
 
 
-def _colour_like(system: FiniteSystem) -> bool:
-    return system.n_observations <= 64 and HullGeometry.of(system) is not None
-
-
 def _auto_settings(
-    system: FiniteSystem, knowledge: str, heuristic: str, batch_fraction: float | None
+    system: FiniteSystem,
+    colour_like: bool,
+    knowledge: str,
+    heuristic: str,
+    batch_fraction: float | None,
 ) -> tuple[str, str, float]:
     """Resolve ``"auto"``: box hulls, the distance heuristic and strategy-only expansion on a grid
     abstraction with few observations (a colour sensor) where some cell may emit several of them
@@ -39,7 +39,7 @@ def _auto_settings(
     :data:`EXACT_FIRST_POSITIONS` positions."""
     ambiguous = bool((np.asarray(system.observations).sum(axis=1) > 1).any())
     if knowledge == "auto":
-        knowledge = "hull" if _colour_like(system) and ambiguous else "exact"
+        knowledge = "hull" if colour_like and ambiguous else "exact"
     if heuristic == "auto":
         heuristic = "distance" if knowledge == "hull" else "size"
     if batch_fraction is None:
@@ -150,6 +150,8 @@ def solve(
         )
         return res
     deadline = None if timeout is None else t0 + timeout
+    grid = HullGeometry.of(system)  # None: no grid abstraction, so no hulls
+    colour_like = system.n_observations <= 64 and grid is not None
     # auto on a colour sensor with one reading per cell: exact first, within a position budget
     exact_first = (
         knowledge == "auto"
@@ -157,15 +159,15 @@ def solve(
         and batch_fraction is None
         and frontier_weight is None
         and max_positions is None
-        and _colour_like(system)
+        and colour_like
     )
     knowledge, heuristic, batch_fraction = _auto_settings(
-        system, knowledge, heuristic, batch_fraction
+        system, colour_like, knowledge, heuristic, batch_fraction
     )
     exact_first = exact_first and knowledge == "exact"
     if frontier_weight is None:
         frontier_weight = 1 if heuristic == "distance" else 64
-    geometry = HullGeometry.of(system) if knowledge == "hull" else None
+    geometry = grid if knowledge == "hull" else None
     if knowledge == "hull" and geometry is None:
         raise ValueError("knowledge='hull' needs a grid abstraction (meta['grid_cells'])")
     attempts: list[dict[str, object]] = []
@@ -202,7 +204,7 @@ def solve(
                         "positions: box hulls next",
                         file=sys.stderr,
                     )
-                geometry = HullGeometry.of(system)
+                geometry = grid
                 heuristic, frontier_weight, batch_fraction = "distance", 1, 0.0
                 continue
             break
