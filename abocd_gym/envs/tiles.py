@@ -10,6 +10,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from abocd_gym.arguments import finite, per_dim
+from abocd_gym.cost_mode import bump_and_turn, monitor_after_bump
 from abocd_gym.distance import distance_field
 from abocd_gym.dynamics import Dynamics, make_dynamics, simulate, wrap_angle
 from abocd_gym.layout import Layout, load
@@ -161,14 +163,18 @@ class TilesEnv(gym.Env):
     ## Episode End
 
     Termination: a violation (obstacle touched or arena left), when ``terminate_on_violation``
-    (default). Otherwise the violating move is undone (the robot stays where it was, the monitor
-    keeps its state), the step costs 1 and counts as a violation, and the episode goes on; with
-    ``cost_limit`` it terminates once the episode's cost exceeds the limit. Truncation: after
-    ``episode_length`` steps (the layout's unless given), by Gymnasium's ``TimeLimit`` that the
-    registered ids put around the environment (``env.spec.max_episode_steps``;
-    ``TimeAwareObservation`` works; ``gym.make(..., max_episode_steps=N)`` adds a tighter
-    limit). An explicit ``episode_length=N`` also truncates inside the environment;
-    ``TilesEnv`` built directly without it never truncates by itself.
+    (default). Otherwise (the cost mode) the violating move is undone and the robot bumps and
+    turns (:mod:`abocd_gym.cost_mode`): it is put back where it was, a unicycle's heading turns
+    by a half turn (on the heading lattice when ``heading_lattice``), the monitor keeps its
+    state, the step costs 1 and counts as a violation, and the episode goes on. The half turn
+    (none on a bump right after a bump) keeps a way out: every unicycle input drives forward,
+    and the last move's mirror image retraces it. With ``cost_limit`` the episode terminates
+    once its cost exceeds the limit. Truncation: after ``episode_length`` steps (the layout's
+    unless given), by Gymnasium's ``TimeLimit`` that the registered ids put around the
+    environment (``env.spec.max_episode_steps``; ``TimeAwareObservation`` works;
+    ``gym.make(..., max_episode_steps=N)`` adds a tighter limit). An explicit
+    ``episode_length=N`` also truncates inside the environment; ``TilesEnv`` built directly
+    without it never truncates by itself.
 
     ## Information
 
@@ -249,17 +255,17 @@ class TilesEnv(gym.Env):
         self.model = model
         self.dynamics: Dynamics = make_dynamics(model)
         n = self.dynamics.state_dim
-        self.tau = _finite(pick("tau", tau), "tau")
-        self.speed = _finite(pick("speed", speed), "speed")
+        self.tau = finite(pick("tau", tau), "tau")
+        self.speed = finite(pick("speed", speed), "speed")
         self.turn_rate = (
-            _finite(pick("turn_rate", turn_rate), "turn_rate") if model == "unicycle" else 0.0
+            finite(pick("turn_rate", turn_rate), "turn_rate") if model == "unicycle" else 0.0
         )
         self.episode_length = int(pick("episode_length", episode_length))
         # the registered ids truncate with Gymnasium's TimeLimit (make_tiles_env) at this
         # length; an explicit episode_length= truncates inside the (unwrapped) env too
         self._truncate_inside = episode_length is not None
-        self.disturbance = _per_dim(pick("disturbance", disturbance), n, "disturbance")
-        self.eta = _per_dim(pick("eta", eta), n, "eta")
+        self.disturbance = per_dim(pick("disturbance", disturbance), n, "disturbance")
+        self.eta = per_dim(pick("eta", eta), n, "eta")
         if not self.tau > 0:
             raise ValueError(f"tau must be positive, got {self.tau}")
         if np.any(self.eta <= 0):
@@ -334,13 +340,13 @@ class TilesEnv(gym.Env):
             self.observation_space = spaces.Discrete(len(self.layout.colours))
         else:
             eps = lay_sensor.get("epsilon", SENSOR_DEFAULTS["epsilon"])
-            eps = _finite(eps if epsilon is None else epsilon, "epsilon")
+            eps = finite(eps if epsilon is None else epsilon, "epsilon")
             if eps < 0:
                 raise ValueError(f"epsilon must be >= 0, got {eps}")
             m_eta = measurement_eta
             if m_eta is None:
                 m_eta = lay_sensor.get("measurement_eta", SENSOR_DEFAULTS["measurement_eta"])
-            m_eta = _per_dim(m_eta, 2, "measurement_eta")
+            m_eta = per_dim(m_eta, 2, "measurement_eta")
             if np.any(m_eta <= 0):
                 raise ValueError(f"measurement_eta must be positive, got {m_eta.tolist()}")
             m_lo = np.asarray(arena.lo) - eps
@@ -375,6 +381,7 @@ class TilesEnv(gym.Env):
         self.accepting_visits = 0
         self.violations = 0
         self.cost_sum = 0.0
+        self._bumped = False
         self.trail: list[Array] = []
         self._renderer: Renderer | None = None
         self._ansi_background: list[list[str]] | None = None
@@ -428,6 +435,7 @@ class TilesEnv(gym.Env):
         self.steps = 0
         self.accepting_visits = 0
         self.violations = 0
+        self._bumped = False  # the last step was a cost-mode bump (abocd_gym.cost_mode)
         t = self.task.start(self.state)
         self.cost_sum = float(t.violation)
         self.automaton_state = t.state
@@ -460,15 +468,12 @@ class TilesEnv(gym.Env):
             self.violations += 1
             self.cost_sum += 1.0
         terminated = bool(violation and self.terminate_on_violation)
-        if violation and not self.terminate_on_violation:
-            # the violating move is undone: the robot stays where it was and the monitor keeps
-            # its state (restarted from the current valuation if that state violated too)
-            self.state = prev_state
-            self.automaton_state = (
-                prev_q
-                if not self.task.monitor.violating[prev_q]
-                else self.task.start(self.state).state
-            )
+        if violation and not self.terminate_on_violation:  # cost mode: bump and turn
+            lattice = float(self.eta[2]) if self.heading_lattice else None
+            dims = self.dynamics.periodic
+            self.state = bump_and_turn(prev_state, dims, lattice, again=self._bumped)
+            self.automaton_state = monitor_after_bump(self.task, prev_q, self.state)
+        self._bumped = bool(violation and not self.terminate_on_violation)
         if self.cost_limit is not None and self.cost_sum > self.cost_limit:
             terminated = True
         truncated = bool(
@@ -572,17 +577,6 @@ class TilesEnv(gym.Env):
         }
 
 
-def _finite(value: Any, what: str) -> float:
-    """``float(value)``; ``ValueError`` naming ``what`` unless it is a finite number."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{what} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{what} must be a finite number, got {v}")
-    return v
-
-
 def make_tiles_env(**kwargs: Any) -> gym.Env:
     """The registered ids' entry point: :class:`TilesEnv` wrapped in Gymnasium's ``TimeLimit``
     at its ``episode_length`` (so ``env.spec.max_episode_steps`` and ``TimeAwareObservation``
@@ -591,17 +585,3 @@ def make_tiles_env(**kwargs: Any) -> gym.Env:
 
     env = TilesEnv(**kwargs)
     return TimeLimit(env, max_episode_steps=env.episode_length)
-
-
-def _per_dim(value: float | Sequence[float], n: int, what: str) -> Array:
-    try:
-        arr = np.atleast_1d(np.asarray(value, dtype=float))
-    except (TypeError, ValueError):
-        raise ValueError(f"{what} must be a number or a list of numbers, got {value!r}") from None
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{what} must be finite, got {arr.tolist()}")
-    if arr.size == 1:
-        arr = np.full(n, float(arr[0]))
-    if arr.shape != (n,):
-        raise ValueError(f"{what} must have {n} entries (one per dimension), got {value!r}")
-    return arr
