@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml constraints.txt setup.py $(wildcard synthesis/*.h synth
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -c constraints.txt torch==2.13.0
-	$(BIN)/pip install --quiet -c constraints.txt -e ".[rl,dev,video]"
+	$(BIN)/pip install --quiet -c constraints.txt -e ".[rl,dev,video,ray]"
 	touch $(STAMP)
 
 demo: $(STAMP)

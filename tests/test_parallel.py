@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
-
 import pytest
 from rich.console import Console
 
@@ -23,8 +21,10 @@ def test_jobs_keep_their_order_in_process_and_in_workers() -> None:
     assert parallel == serial
 
 
-@pytest.mark.skipif(importlib.util.find_spec("ray") is not None, reason="Ray is installed")
-def test_ray_is_optional_and_asked_for_by_name() -> None:
+def test_ray_is_optional_and_asked_for_by_name(monkeypatch: pytest.MonkeyPatch) -> None:
+    import sys
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if the [ray] extra were missing
     with pytest.raises(ValueError, match=r"abocd\[ray\]"):
         run_jobs(_square, [{"key": "a", "x": 1}], 1, Console(quiet=True), "ray", ray="local")
 
