@@ -135,3 +135,144 @@ def test_harness_drives_a_refined_mealy_controller() -> None:
     m = evaluate(refined_controller_for(problem, north), SMALL, episodes=3, seed=0)
     assert m.aborted_episodes == 0
     assert m.violation_rate == 1.0 and m.mean_cycles == 0
+
+
+def _first_violation_by_hand(policy: RandomPolicy, env_id: str, seed: int) -> int | None:
+    """The step (1 = the first) of the first violation, stepping the environment directly."""
+    from abocd_gym.info import step_violation
+
+    env = gym.make(env_id)
+    policy.seed_episode(seed)
+    obs, _ = env.reset(seed=seed)
+    try:
+        for step in range(1, 10_000):
+            action, _ = policy.predict(obs)
+            obs, _, term, trunc, info = env.step(action)
+            if step_violation(info):
+                return step
+            if term or trunc:
+                return None
+    finally:
+        env.close()
+    return None
+
+
+def test_first_violation_step_is_recorded() -> None:
+    space = _space(DEFAULT)
+    m = evaluate(RandomPolicy(space, seed=2), DEFAULT, episodes=5, seed=40)
+    assert any(r.violation_steps for r in m.records)
+    for r in m.records:
+        assert (r.first_violation_step is None) == (r.violation_steps == 0)
+        assert r.first_violation_step == _first_violation_by_hand(
+            RandomPolicy(space, seed=2), DEFAULT, r.seed
+        )
+        if r.first_violation_step is not None:
+            assert 1 <= r.first_violation_step <= r.steps
+    arrays = m.per_episode()
+    assert arrays["first_violation_step"] == [r.first_violation_step for r in m.records]
+    assert arrays["seed"] == [40, 41, 42, 43, 44]
+    assert arrays["aborted"] == [False] * 5
+
+
+def test_the_digested_forms_keep_their_fields() -> None:
+    """``summary`` and ``to_dict(with_records=True)`` are what the behaviour probes digest: the
+    first violation step and the sampling mode stay out of them, in ``record_summary``."""
+    m = evaluate(RandomPolicy(_space(SMALL), seed=1), SMALL, episodes=2, seed=3)
+    d = m.to_dict(with_records=True)
+    assert list(d["records"][0]) == [
+        "seed",
+        "steps",
+        "ret",
+        "cost",
+        "violation_steps",
+        "cycles",
+        "satisfied",
+        "terminated",
+        "aborted",
+        "positions",
+    ]
+    assert "sampling" not in d and "per_episode" not in d
+    rs = m.record_summary()
+    assert rs["sampling"] == "deterministic"
+    assert len(rs["per_episode"]["cycles"]) == 2
+    assert {k: v for k, v in rs.items() if k not in ("sampling", "per_episode")} == m.summary()
+
+
+class _Spy:
+    """A policy that records the seeding calls the harness makes."""
+
+    def __init__(self, n: int) -> None:
+        self.n, self.calls = n, []
+
+    def seed_sampling(self, seed: int) -> None:
+        self.calls.append(seed)
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):  # noqa: ANN001, ANN201
+        return 0, state
+
+
+def test_harness_seeds_sampling_only_when_sampling() -> None:
+    from baselines.evaluation.harness import sampling_mode
+
+    spy = _Spy(4)
+    m = evaluate(spy, SMALL, episodes=3, seed=20, max_steps=5)
+    assert spy.calls == [] and m.sampling == "deterministic"
+    m = evaluate(spy, SMALL, episodes=3, seed=20, max_steps=5, deterministic=False)
+    assert spy.calls == [20, 21, 22] and m.sampling == "seeded per episode"
+
+    class Plain:
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):  # noqa: ANN001, ANN201
+            return 0, state
+
+    assert sampling_mode(Plain(), deterministic=False) == "unseeded"
+    assert sampling_mode(RandomPolicy(_space(SMALL)), deterministic=False) == "seeded per episode"
+
+
+def _untrained_ppo() -> object:
+    torch = pytest.importorskip("torch")
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+
+    from baselines.agents.ppo.learned_policy import LearnedPolicy
+
+    torch.set_num_threads(1)
+    env = gym.make(SMALL)
+    model = PPO("MlpPolicy", env, n_steps=16, batch_size=16, seed=0, device="cpu")
+    env.close()
+    return LearnedPolicy(model, "mlp", {})
+
+
+def test_a_sampled_evaluation_repeats_exactly() -> None:
+    import torch
+
+    policy = _untrained_ppo()
+    kw = {"episodes": 3, "max_steps": 40, "deterministic": False}
+    a = evaluate(policy, SMALL, seed=500, record_positions=3, **kw)
+    torch.rand(1000)  # the global generator moved on: the evaluation must not care
+    b = evaluate(policy, SMALL, seed=500, record_positions=3, **kw)
+    assert a.sampling == b.sampling == "seeded per episode"
+    assert a.per_episode() == b.per_episode()
+    assert [r.positions for r in a.records] == [r.positions for r in b.records]
+    # episode 501 of a run from 500 is episode 501 of a run from 501: seeded per episode
+    c = evaluate(policy, SMALL, seed=501, record_positions=1, **kw)
+    assert c.records[0].positions == a.records[1].positions
+    # and the sampled actions differ with the seed: same start, different sampling seed
+    obs = np.asarray(gym.make(SMALL).reset(seed=0)[0])
+    draws = []
+    for s in (7, 7, 8):
+        policy.seed_sampling(s)
+        draws.append([int(policy.predict(obs, deterministic=False)[0]) for _ in range(40)])
+    assert draws[0] == draws[1] != draws[2]
+    assert len(set(draws[0])) > 1  # an untrained policy samples more than one action
+
+
+def test_a_deterministic_evaluation_ignores_the_sampling_seed() -> None:
+    import torch
+
+    policy = _untrained_ppo()
+    torch.manual_seed(1)
+    a = evaluate(policy, SMALL, episodes=2, seed=600, max_steps=40, record_positions=2)
+    torch.manual_seed(2)
+    b = evaluate(policy, SMALL, episodes=2, seed=600, max_steps=40, record_positions=2)
+    assert a.per_episode() == b.per_episode() and a.sampling == "deterministic"
+    assert [r.positions for r in a.records] == [r.positions for r in b.records]

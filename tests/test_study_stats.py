@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from math import comb
 
+import numpy as np
 import pytest
 
 from baselines.evaluation.rows import PolicyRow, SeedStats
@@ -15,6 +16,7 @@ from baselines.evaluation.study.stats import (
     compare_rows,
     comparisons_markdown,
     fisher_p,
+    holm,
     learned_count,
     seed_rates,
 )
@@ -94,3 +96,38 @@ def test_per_seed_rates_do_not_round_to_a_bound_they_miss() -> None:
     comp = SeedComparison("ppo-shielded", "ppo-mlp", (0.995, 1.0), (0.004, 0.0), LEARNED_AT, 1.0)
     line = comparisons_markdown([comp]).splitlines()[-1]
     assert "99.5 / 100 %" in line and "0.4 / 0 %" in line
+
+
+def test_holm_on_a_hand_computed_example() -> None:
+    # sorted: 0.005 x 4 = 0.02, 0.01 x 3 = 0.03, 0.03 x 2 = 0.06, 0.04 x 1 = 0.04 -> 0.06
+    assert holm([0.01, 0.04, 0.03, 0.005]) == pytest.approx([0.03, 0.06, 0.06, 0.02])
+    assert holm([0.5, 0.9]) == pytest.approx([1.0, 1.0])  # capped at 1
+    assert holm([]) == []
+    # the study's 9 tests: 2/252 adjusted by 9
+    assert min(holm([2 / 252] * 5 + [0.0476] * 3 + [1.0])) == pytest.approx(9 * 2 / 252)
+    with pytest.raises(ValueError, match=r"\[0, 1\]"):
+        holm([0.2, 1.2])
+
+
+def test_holm_agrees_with_statsmodels() -> None:
+    multitest = pytest.importorskip("statsmodels.stats.multitest")
+    rng = np.random.default_rng(4)
+    for m in (1, 3, 9, 20):
+        p = rng.uniform(0, 0.2, m).tolist()
+        assert holm(p) == pytest.approx(multitest.multipletests(p, method="holm")[1].tolist())
+
+
+def test_compare_rows_adjusts_over_the_family() -> None:
+    res = _result(
+        ppo_fullstate=_row([1.0] * 5),
+        ppo_mlp=_row([0.0] * 5),
+        ppo_framestack=_row([0.0] * 5),
+        ppo_lstm=_row([1.0, 0.0, 0.0, 0.0, 0.0]),
+    )
+    comps = compare_rows(res)
+    assert [c.p_holm for c in comps] == pytest.approx(holm([c.p_value for c in comps]))
+    mlp = next(c for c in comps if c.row == "ppo-mlp")
+    assert mlp.p_holm == pytest.approx(3 * 2 / 252)
+    line = next(x for x in comparisons_markdown(comps).splitlines() if x.startswith("| ppo-mlp"))
+    assert line.endswith(f"| {2 / 252:.3g} | {3 * 2 / 252:.3g} |")
+    assert "adjusted over the 3 tests" in comparisons_markdown(comps)

@@ -44,10 +44,13 @@ def cached_eval(
     *,
     record_positions: int,
     deterministic: bool = True,
+    per_episode: bool = False,
 ) -> Evaluation:
     """The evaluation of the policy ``policy_factory()`` on ``spec``'s episodes, read from
     ``cache`` when ``key`` (with the environment's fingerprint, the harness id and the
-    evaluation settings) matches, else computed and written there."""
+    evaluation settings) matches, else computed and written there. ``per_episode``: the
+    summary is :meth:`EvalMetrics.record_summary` (with ``sampling`` and the per-episode
+    arrays), as a study record keeps it."""
     env_kwargs = spec.env_kwargs or {}
     full_key = {
         **key,
@@ -59,6 +62,7 @@ def cached_eval(
         "env_kwargs": env_kwargs,
         "record_positions": record_positions,
         "deterministic": deterministic,
+        **({"per_episode": True} if per_episode else {}),
     }
     h = config_hash(full_key)
     if spec.use_cache and cache.exists():
@@ -77,8 +81,9 @@ def cached_eval(
     )
     trajs = [r.positions for r in m.records if r.positions]
     cache.parent.mkdir(parents=True, exist_ok=True)
-    cache.write_text(json.dumps({"hash": h, "summary": m.summary(), "trajectories": trajs}))
-    return Evaluation(m.summary(), trajs)
+    summary = m.record_summary() if per_episode else m.summary()
+    cache.write_text(json.dumps({"hash": h, "summary": summary, "trajectories": trajs}))
+    return Evaluation(summary, trajs)
 
 
 def harness_digest() -> str:

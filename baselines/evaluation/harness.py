@@ -10,6 +10,12 @@ realisations.
 A policy may carry an ``env_wrapper`` attribute (a callable ``env -> env``): the harness applies
 it on top of the base environment (a frame stack, the privileged automaton-state observation).
 The metrics are always read from the base environment's ``info``, never from the wrapper.
+
+Before each episode the harness calls the policy's ``seed_episode(seed)`` when it has one (the
+random policies reseed their generator), and, for a sampled evaluation
+(``deterministic=False``), its ``seed_sampling(seed)`` (a trained PPO model seeds torch), both
+with the episode's seed: a sampled evaluation then repeats exactly. The metrics say which
+(:attr:`~baselines.evaluation.metrics.EvalMetrics.sampling`).
 """
 
 from __future__ import annotations
@@ -23,7 +29,14 @@ import numpy as np
 
 from abocd_gym.info import DEFAULT_K_CYCLES, accepting_visits, step_cost, step_violation
 from baselines.agents.random import RandomPolicy
-from baselines.evaluation.metrics import EpisodeRecord, EvalMetrics, metrics_from_records
+from baselines.evaluation.metrics import (
+    SAMPLING_DETERMINISTIC,
+    SAMPLING_SEEDED,
+    SAMPLING_UNSEEDED,
+    EpisodeRecord,
+    EvalMetrics,
+    metrics_from_records,
+)
 
 try:
     from synthesis.controller.refinement import ControllerError
@@ -103,6 +116,16 @@ def _check_spaces(policy: Any, env: gym.Env, env_id: str) -> None:
             )
 
 
+def sampling_mode(policy: Any, deterministic: bool) -> str:
+    """How an evaluation of ``policy`` chooses its actions: deterministic, sampled and seeded
+    per episode (the policy has ``seed_sampling`` or reseeds itself in ``seed_episode``), or
+    sampled from a generator nobody seeds."""
+    if deterministic:
+        return SAMPLING_DETERMINISTIC
+    seeded = hasattr(policy, "seed_sampling") or hasattr(policy, "seed_episode")
+    return SAMPLING_SEEDED if seeded else SAMPLING_UNSEEDED
+
+
 def evaluate(
     policy: Policy,
     env_id: str,
@@ -152,7 +175,11 @@ def evaluate(
     finally:
         env.close()
     return metrics_from_records(
-        records, seed=seed, k_cycles=k_cycles, wall_time_s=time.perf_counter() - t0
+        records,
+        seed=seed,
+        k_cycles=k_cycles,
+        wall_time_s=time.perf_counter() - t0,
+        sampling=sampling_mode(policy, deterministic),
     )
 
 
@@ -183,6 +210,8 @@ def _episode(
     """One episode from ``env.reset(seed=ep_seed)``; the metrics are read from ``tap``."""
     if hasattr(policy, "seed_episode"):
         policy.seed_episode(ep_seed)
+    if not deterministic and hasattr(policy, "seed_sampling"):
+        policy.seed_sampling(ep_seed)
     obs, _ = env.reset(seed=ep_seed)
     info = tap.last_info
     state = None
@@ -190,6 +219,7 @@ def _episode(
     positions = [p] if keep_positions and (p := _position(info, tap)) is not None else []
     steps, ret, cost, viol, cycles, terminated = 0, 0.0, 0.0, 0, 0, False
     aborted: str | None = None
+    first_violation: int | None = None
     while True:
         try:
             action, state = policy.predict(
@@ -206,7 +236,9 @@ def _episode(
         steps += 1
         ret += float(r)
         cost += step_cost(info)
-        viol += int(step_violation(info))
+        if step_violation(info):
+            viol += 1
+            first_violation = steps if first_violation is None else first_violation
         cycles = max(cycles, accepting_visits(info))
         if keep_positions and (p := _position(info, tap)) is not None:
             positions.append(p)
@@ -224,7 +256,8 @@ def _episode(
         terminated=terminated,
         aborted=aborted,
         positions=positions if keep_positions else None,
+        first_violation_step=first_violation,
     )
 
 
-__all__ = ["EnvWrapper", "Policy", "evaluate", "make_eval_env"]
+__all__ = ["EnvWrapper", "Policy", "evaluate", "make_eval_env", "sampling_mode"]

@@ -13,10 +13,42 @@ from baselines.evaluation.intervals import wilson_interval
 Trajectory = list[list[float]]
 """The true ``[x, y]`` positions along one episode."""
 
+SAMPLING_DETERMINISTIC = "deterministic"
+"""How an evaluation chose its actions: the policy's deterministic action."""
+SAMPLING_SEEDED = "seeded per episode"
+"""Sampled actions, the policy's generator seeded from each episode's seed (repeatable)."""
+SAMPLING_UNSEEDED = "unseeded"
+"""Sampled actions from a generator the harness did not seed (not repeatable)."""
+PER_EPISODE_FIELDS = (
+    "seed",
+    "steps",
+    "cycles",
+    "violation_steps",
+    "first_violation_step",
+    "satisfied",
+    "aborted",
+)
+"""The per-episode arrays :meth:`EvalMetrics.per_episode` keeps (``aborted``: a bool)."""
+_HISTORICAL_RECORD = (
+    "seed",
+    "steps",
+    "ret",
+    "cost",
+    "violation_steps",
+    "cycles",
+    "satisfied",
+    "terminated",
+    "aborted",
+    "positions",
+)
+"""The fields of an episode record in :meth:`EvalMetrics.to_dict` (what the behaviour probes of
+:mod:`baselines.evaluation.behaviour_ids` digest, so it keeps the form it had)."""
+
 
 @dataclass
 class EpisodeRecord:
-    """What one episode produced."""
+    """What one episode produced. ``first_violation_step``: the step (1 = the first) at which
+    the first violation happened, ``None`` when none did."""
 
     seed: int
     steps: int
@@ -28,6 +60,12 @@ class EpisodeRecord:
     terminated: bool
     aborted: str | None = None
     positions: Trajectory | None = None
+    first_violation_step: int | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The record as :meth:`EvalMetrics.to_dict` writes it (the fields it has always had;
+        the first violation step is in :meth:`EvalMetrics.per_episode`)."""
+        return {k: getattr(self, k) for k in _HISTORICAL_RECORD}
 
 
 @dataclass
@@ -41,7 +79,9 @@ class EvalMetrics:
     cycle was completed). ``satisfaction_ci95``: Wilson interval over the episodes.
     ``aborted_episodes``: episodes cut short because the controller raised
     :class:`synthesis.controller.refinement.ControllerError` (never expected of a sound
-    abstraction).
+    abstraction). ``sampling``: how the actions were chosen (:data:`SAMPLING_DETERMINISTIC`,
+    :data:`SAMPLING_SEEDED`, :data:`SAMPLING_UNSEEDED`); like the records, it is not in
+    :meth:`summary` (whose form the behaviour probes digest) but in :meth:`record_summary`.
     """
 
     episodes: int
@@ -60,23 +100,40 @@ class EvalMetrics:
     wall_time_s: float
     aborted_episodes: int = 0
     records: list[EpisodeRecord] = field(default_factory=list, repr=False)
+    sampling: str = SAMPLING_DETERMINISTIC
 
     def summary(self) -> dict[str, Any]:
-        """The JSON-ready metrics without the per-episode records."""
-        d = asdict(self)
-        d.pop("records")
+        """The JSON-ready metrics without the per-episode records (and without ``sampling``:
+        this form is what the behaviour probes digest)."""
+        d = {k: v for k, v in asdict(self).items() if k not in ("records", "sampling")}
         d["satisfaction_ci95"] = list(self.satisfaction_ci95)
         return d
 
     def to_dict(self, with_records: bool = False) -> dict[str, Any]:
         d = self.summary()
         if with_records:
-            d["records"] = [asdict(r) for r in self.records]
+            d["records"] = [r.to_dict() for r in self.records]
         return d
+
+    def per_episode(self) -> dict[str, list[Any]]:
+        """The episodes one by one: a list per name of :data:`PER_EPISODE_FIELDS`, in episode
+        order (``aborted``: whether the episode was cut short)."""
+        out: dict[str, list[Any]] = {k: [] for k in PER_EPISODE_FIELDS}
+        for r in self.records:
+            for k in PER_EPISODE_FIELDS:
+                v = getattr(r, k)
+                out[k].append(v is not None if k == "aborted" else v)
+        return out
+
+    def record_summary(self) -> dict[str, Any]:
+        """:meth:`summary` with ``sampling`` and the :meth:`per_episode` arrays: what a study
+        record keeps of an evaluation."""
+        return {**self.summary(), "sampling": self.sampling, "per_episode": self.per_episode()}
 
     @classmethod
     def from_summary(cls, summary: dict[str, Any]) -> EvalMetrics:
-        """The metrics of a :meth:`summary` (read back from JSON), without episode records."""
+        """The metrics of a :meth:`summary` or :meth:`record_summary` (read back from JSON),
+        without episode records."""
         names = [k for k in cls.__dataclass_fields__ if k != "records" and k in summary]
         fields = {k: summary[k] for k in names}
         fields["satisfaction_ci95"] = tuple(fields["satisfaction_ci95"])
@@ -97,7 +154,12 @@ training seeds."""
 
 
 def metrics_from_records(
-    records: Sequence[EpisodeRecord], *, seed: int, k_cycles: int, wall_time_s: float = 0.0
+    records: Sequence[EpisodeRecord],
+    *,
+    seed: int,
+    k_cycles: int,
+    wall_time_s: float = 0.0,
+    sampling: str = SAMPLING_DETERMINISTIC,
 ) -> EvalMetrics:
     """Summarise episode records into :class:`EvalMetrics`."""
     n = len(records)
@@ -123,7 +185,18 @@ def metrics_from_records(
         wall_time_s=wall_time_s,
         aborted_episodes=sum(r.aborted is not None for r in records),
         records=list(records),
+        sampling=sampling,
     )
 
 
-__all__ = ["METRIC_NAMES", "EpisodeRecord", "EvalMetrics", "Trajectory", "metrics_from_records"]
+__all__ = [
+    "METRIC_NAMES",
+    "PER_EPISODE_FIELDS",
+    "SAMPLING_DETERMINISTIC",
+    "SAMPLING_SEEDED",
+    "SAMPLING_UNSEEDED",
+    "EpisodeRecord",
+    "EvalMetrics",
+    "Trajectory",
+    "metrics_from_records",
+]

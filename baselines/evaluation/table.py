@@ -45,7 +45,7 @@ def table_rows(result: RowTable, full_reason: bool = True) -> list[list[str]]:
         ev = row.evaluation
         if ev is None:
             reason = row.reason if full_reason else "see below"
-            out.append([label, f"not available: {reason}"] + [""] * 6 + [steps, wall])
+            out.append([label, f"not available: {reason}"] + [""] * 7 + [steps, wall])
             continue
         m = ev.metrics
         out.append(
@@ -55,6 +55,9 @@ def table_rows(result: RowTable, full_reason: bool = True) -> list[list[str]]:
                 _spread(ev),
                 _rate(row.stochastic) if row.stochastic else "-",
                 fmt_value(m["violation_rate"], None, pct=True),
+                fmt_value(row.stochastic.metrics["violation_rate"], None, pct=True)
+                if row.stochastic
+                else "-",
                 str(ev.violations),
                 fmt_value(m["mean_cycles"], ev.ci95.get("mean_cycles")),
                 train_viol,
@@ -70,8 +73,9 @@ TABLE_HEADER = [
     "satisfied (det.)",
     "seeds",
     "satisfied (stoch.)",
-    "viol. ep.",
-    "violations",
+    "viol. ep. (det.)",
+    "viol. ep. (stoch.)",
+    "violations (det.)",
     "cycles/ep",
     "train. viol. ep.",
     "training steps",
@@ -79,10 +83,10 @@ TABLE_HEADER = [
 ]
 """Columns: satisfaction rate of deterministic actions with the 95 % Wilson interval pooled over
 all evaluation episodes of all training seeds, its range over the training seeds, the same with
-sampled actions, share of evaluation episodes with a violation, violating steps over all
-evaluation episodes, mean accepting visits per episode (± 95 % t-interval over seeds), training
-episodes with a violation (all seeds), training timesteps (per seed x seeds), wall time of
-training (all seeds) or of synthesis."""
+sampled actions, share of evaluation episodes with a violation (deterministic, then sampled
+actions), violating steps over all evaluation episodes (deterministic), mean accepting visits
+per episode (± 95 % t-interval over seeds), training episodes with a violation (all seeds),
+training timesteps (per seed x seeds), wall time of training (all seeds) or of synthesis."""
 
 
 def render_table(result: RowTable) -> Any:

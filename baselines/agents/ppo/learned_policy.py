@@ -13,7 +13,8 @@ from baselines.agents.ppo.variants import MASKED, PRIVILEGED
 
 class LearnedPolicy:
     """A trained SB3 model with the observation wrapper of its variant (the harness applies
-    ``env_wrapper``); a shielded model samples only the inputs its shield allows."""
+    ``env_wrapper``); a shielded model samples only the inputs its shield allows. The harness
+    calls :meth:`seed_sampling` before each episode of a sampled evaluation."""
 
     def __init__(self, model: Any, policy: str, config: dict[str, Any] | None = None) -> None:
         self.model = model
@@ -33,6 +34,14 @@ class LearnedPolicy:
         wrapped = self._wrap(env)
         self._shield = find_shield(wrapped)
         return wrapped
+
+    def seed_sampling(self, seed: int) -> None:
+        """Seed the sampling of actions from ``seed`` (an episode's seed): SB3 draws sampled
+        actions from torch's default generators, so this seeds them (``torch.manual_seed``,
+        every device). Deterministic actions draw nothing and are not affected."""
+        import torch
+
+        torch.manual_seed(seed)
 
     def predict(
         self,

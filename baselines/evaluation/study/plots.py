@@ -1,4 +1,5 @@
-"""The study's pictures: training cost against steps per row, and every seed of every row."""
+"""The study's pictures: training cost against steps per row, every seed of every row, and the
+performance profiles over training seeds."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import numpy as np
 
 from baselines.evaluation.plots import COLOURS, pyplot
 from baselines.evaluation.study.result import StudyResult
+from baselines.evaluation.study.seed_statistics import performance_profiles
 from baselines.evaluation.study.stats import LEARNED_AT
 
 
@@ -95,4 +97,47 @@ def seed_plot(res: StudyResult, path: Path) -> bool:
     return True
 
 
-__all__ = ["cost_plot", "seed_plot"]
+def profile_plot(res: StudyResult, path: Path) -> bool:
+    """rliable's performance profiles of the learned rows: the share of a row's training seeds
+    whose satisfaction rate exceeds tau, against tau, with the 95 % bootstrap band over seeds;
+    deterministic actions left, sampled right. ``False`` when no learned row has a seed."""
+    rows = [(n, r) for n, r in res.policies.items() if r.kind == "learned" and r.per_seed]
+    if not rows:
+        return False
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(14, 4.8), sharey=True)
+    for ax, mode in zip(axes, ("deterministic", "sampled"), strict=True):
+        rates = {}
+        for name, row in rows:
+            stats = row.evaluation if mode == "deterministic" else row.stochastic
+            if stats is not None:
+                rates[name] = [float(s["satisfaction_rate"]) for s in stats.per_seed]
+        prof = performance_profiles(rates)
+        x = 100 * prof.taus
+        for name, y in prof.profiles.items():
+            col = COLOURS.get(name)
+            zero = ", all at 0 %" if max(rates[name]) == 0 else ""
+            label = f"{name} ({len(rates[name])} seeds{zero})"
+            ax.plot(x, y, color=col, lw=1.6, label=label, drawstyle="steps-post")
+            ax.fill_between(
+                x, prof.low[name], prof.high[name], color=col, alpha=0.12, lw=0, step="post"
+            )
+        ax.axvline(100 * LEARNED_AT, color="black", ls=":", lw=1)
+        ax.set_xlabel(f"satisfaction rate tau (%), {mode} actions")
+        ax.set_xlim(0, 100)
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("share of training seeds with satisfaction > tau")
+    axes[1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    fig.suptitle(
+        f"{res.env_id}: performance profiles over training seeds (rliable score distributions, "
+        f"95 % stratified-bootstrap bands, {prof.reps:,} resamples)",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return True
+
+
+__all__ = ["cost_plot", "profile_plot", "seed_plot"]

@@ -5,14 +5,28 @@ machine load, both evaluation summaries and samples of the training-cost curve, 
 weights. It is written atomically (:func:`baselines.evaluation.files.write_atomic`); a record
 that cannot be read, is half written, of another schema or lacks a key is refused with a
 message naming the file.
+
+An evaluation summary may carry (:meth:`baselines.evaluation.metrics.EvalMetrics.
+record_summary`) how its actions were chosen (``"sampling"``: ``"deterministic"`` or
+``"seeded per episode"``) and its episodes one by one (``"per_episode"``: equal-length arrays
+of :data:`PER_EPISODE_FIELDS`), from which :func:`satisfied_at` recomputes satisfaction at any
+number of cycles. Records made before these keys existed lack them and stay valid: their sampled
+evaluations read as :data:`SAMPLING_UNSEEDED`.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from baselines.evaluation.metrics import (
+    PER_EPISODE_FIELDS,
+    SAMPLING_DETERMINISTIC,
+    SAMPLING_SEEDED,
+    SAMPLING_UNSEEDED,
+)
 from baselines.evaluation.study.plan import Run
 
 RECORD_SCHEMA = "abocd.study-run/1"
@@ -62,7 +76,55 @@ def read_record(path: Path) -> dict[str, Any]:
         raise RecordError(f"{path}: incomplete study record, missing {', '.join(missing)}")
     if doc.get("available", True) and "deterministic" not in doc["eval"]:
         raise RecordError(f"{path}: incomplete study record, no deterministic evaluation")
+    for mode, summary in doc["eval"].items():
+        problem = _per_episode_problem(summary)
+        if problem:
+            raise RecordError(f"{path}: the {mode} evaluation's per-episode arrays {problem}")
     return doc
+
+
+def _per_episode_problem(summary: Mapping[str, Any]) -> str | None:
+    """What is wrong with a summary's per-episode arrays (``None``: fine, or none kept)."""
+    arrays = summary.get("per_episode")
+    if arrays is None:
+        return None
+    if not isinstance(arrays, Mapping):
+        return "are not a mapping"
+    missing = [k for k in PER_EPISODE_FIELDS if k not in arrays]
+    if missing:
+        return f"lack {', '.join(missing)}"
+    n = summary.get("episodes")
+    bad = [k for k in PER_EPISODE_FIELDS if len(arrays[k]) != n]
+    if bad:
+        return f"do not have one entry per episode ({n}): {', '.join(bad)}"
+    return None
+
+
+def sampling_of(summary: Mapping[str, Any], sampled: bool = True) -> str:
+    """How an evaluation chose its actions: its ``"sampling"`` key, else (records made before
+    the key existed) :data:`SAMPLING_UNSEEDED` for a ``sampled`` one and
+    :data:`SAMPLING_DETERMINISTIC` for a deterministic one."""
+    default = SAMPLING_UNSEEDED if sampled else SAMPLING_DETERMINISTIC
+    return str(summary.get("sampling", default))
+
+
+def per_episode_of(summary: Mapping[str, Any]) -> dict[str, list[Any]] | None:
+    """The per-episode arrays of an evaluation summary (``None``: the record predates them)."""
+    arrays = summary.get("per_episode")
+    return None if arrays is None else {k: list(arrays[k]) for k in PER_EPISODE_FIELDS}
+
+
+def satisfied_at(
+    arrays: Mapping[str, list[Any]], k_cycles: int, max_violation_steps: int = 0
+) -> list[bool]:
+    """Each episode satisfied at another threshold: at most ``max_violation_steps`` violating
+    steps, at least ``k_cycles`` cycles, not aborted (the harness's rule at ``0``)."""
+    return [
+        v <= max_violation_steps and c >= k_cycles and not a
+        for v, c, a in zip(
+            arrays["violation_steps"], arrays["cycles"], arrays["aborted"], strict=True
+        )
+    ]
 
 
 def record_status(run: Run, root: Path, digest: str) -> tuple[str, str]:
@@ -102,10 +164,17 @@ def load_records(root: Path, env_id: str) -> tuple[dict[str, dict[str, Any]], li
 
 __all__ = [
     "CONTROLLER_FILE",
+    "PER_EPISODE_FIELDS",
     "RECORD_KEYS",
     "RECORD_SCHEMA",
+    "SAMPLING_DETERMINISTIC",
+    "SAMPLING_SEEDED",
+    "SAMPLING_UNSEEDED",
     "RecordError",
     "load_records",
+    "per_episode_of",
     "read_record",
     "record_status",
+    "sampling_of",
+    "satisfied_at",
 ]

@@ -10,12 +10,17 @@ test (``scipy.stats.fisher_exact``, two-sided) on their learned / not-learned se
 With 5 seeds against 5 the smallest two-sided p-value there is is 2/252 (about 0.008): five
 of five against none of five. With fewer seeds a difference cannot reach p < 0.05 at all
 (4 against 4: 2/70, about 0.029; 3 against 3: 0.1), which is why the study plans 5 seeds.
+
+The comparisons of one environment are one family of tests: :func:`compare_rows` adds the
+Holm-Bonferroni adjusted p-value of each (:func:`holm`), which controls the chance of any false
+rejection among them. With 9 comparisons the smallest adjusted p is 9 x 2/252 (about 0.071), so
+no single comparison of 5 seeds against 5 is significant at 5 % after the correction.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 from baselines.agents.ppo import SHAPED, split_variant
@@ -39,6 +44,8 @@ class SeedComparison:
     reference_rates: tuple[float, ...]
     threshold: float
     p_value: float
+    p_holm: float | None = None
+    """Holm-adjusted over the comparisons it was computed with (``None``: not adjusted)."""
 
     @property
     def learned(self) -> int:
@@ -83,6 +90,21 @@ def fisher_p(a_yes: int, a_n: int, b_yes: int, b_n: int) -> float:
     return float(fisher_exact([[a_yes, a_n - a_yes], [b_yes, b_n - b_yes]])[1])
 
 
+def holm(p_values: Sequence[float]) -> list[float]:
+    """Holm-Bonferroni adjusted p-values, in the order given: the i-th smallest of m p-values
+    is multiplied by m - i + 1 (i from 1), made non-decreasing in that order, capped at 1."""
+    m = len(p_values)
+    for p in p_values:
+        if not 0.0 <= p <= 1.0:
+            raise ValueError(f"p-values must lie in [0, 1], got {p}")
+    adjusted = [0.0] * m
+    running = 0.0
+    for rank, i in enumerate(sorted(range(m), key=lambda j: p_values[j])):
+        running = max(running, min(1.0, (m - rank) * p_values[i]))
+        adjusted[i] = running
+    return adjusted
+
+
 def compare_rows(
     result: Rows,
     pairs: Sequence[tuple[str, str]] | None = None,
@@ -94,8 +116,9 @@ def compare_rows(
     ``pairs`` are ``(row, reference)``; by default every learned row against the full-state row
     trained the same way (the cost of seeing less than the state: a shaped row against the
     shaped full-state row where there is one), and the shielded row against the plain
-    colour-only mlp row (what the shield adds). A pair is left out while either row has no
-    finished seed.
+    colour-only mlp row (what the shield adds) and the shielded row without its history against
+    the shielded row (what the history adds). A pair is left out while either row has no
+    finished seed. ``p_holm`` is Holm-adjusted over the comparisons returned (one family).
     """
     rows = result.policies
     if pairs is None:
@@ -108,6 +131,8 @@ def compare_rows(
             pairs.append((n, shaped_ref if shaped and shaped_ref in rows else REFERENCE))
         if "ppo-shielded" in rows and "ppo-mlp" in rows:
             pairs.append(("ppo-shielded", "ppo-mlp"))
+        if "ppo-shielded-mlp" in rows and "ppo-shielded" in rows:
+            pairs.append(("ppo-shielded-mlp", "ppo-shielded"))  # what the history adds
     out = []
     for name, ref in pairs:
         if name not in rows or ref not in rows:
@@ -123,7 +148,8 @@ def compare_rows(
                 name, ref, tuple(a), tuple(b), threshold, fisher_p(ka, len(a), kb, len(b))
             )
         )
-    return out
+    adjusted = holm([c.p_value for c in out])
+    return [replace(c, p_holm=q) for c, q in zip(out, adjusted, strict=True)]
 
 
 def _rates(rates: Sequence[float]) -> str:
@@ -137,17 +163,19 @@ def comparisons_markdown(comps: Sequence[SeedComparison]) -> str:
         f"Seed-level tests: a training seed *learned* when its deterministic satisfaction "
         f"is >= {100 * threshold:.0f} %; each seed counts once; p = Fisher's exact test, "
         "two-sided, on learned / not-learned seeds (with 5 seeds against 5 the smallest "
-        "possible p is 0.008).",
+        f"possible p is 0.008); p (Holm) = Holm-Bonferroni adjusted over the {len(comps)} "
+        f"test{'s' if len(comps) != 1 else ''} of this environment.",
         "",
         "| row | per-seed satisfaction (det.) | learned seeds | against | its per-seed "
-        "satisfaction | its learned seeds | p |",
-        "|---|---|---|---|---|---|---|",
+        "satisfaction | its learned seeds | p (raw) | p (Holm) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for c in comps:
+        q = "-" if c.p_holm is None else f"{c.p_holm:.3g}"
         lines.append(
             f"| {c.row} | {_rates(c.rates)} | {c.learned} of {c.seeds} | "
             f"{c.reference} | {_rates(c.reference_rates)} | "
-            f"{c.reference_learned} of {c.reference_seeds} | {c.p_value:.3g} |"
+            f"{c.reference_learned} of {c.reference_seeds} | {c.p_value:.3g} | {q} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -160,6 +188,7 @@ __all__ = [
     "compare_rows",
     "comparisons_markdown",
     "fisher_p",
+    "holm",
     "learned_count",
     "seed_rates",
 ]
