@@ -20,7 +20,8 @@ SMALL = "ABoCD-PointTiles-v0"
 
 
 @pytest.mark.parametrize(
-    "policy", ["mlp", "framestack", "lstm", "privileged", "fullstate", "shielded"]
+    "policy",
+    ["mlp", "framestack", "lstm", "privileged", "fullstate", "shielded", "shielded-mlp", "belief"],
 )
 def test_smoke_training(policy: str, tmp_path: Path) -> None:
     out = tmp_path / policy

@@ -36,6 +36,15 @@ def test_training_probe_matches_the_records(tmp_path) -> None:
     assert got == ids.PROBES["training"], _explain("training", got)
 
 
+def test_added_variants_probe_matches(tmp_path) -> None:
+    got = ids.training_probe(tmp_path, ids.ADDED_POLICIES)
+    assert got == ids.PROBES["training-added"], (
+        f"the added variants' probe gives {got}, pinned {ids.PROBES['training-added']}: the "
+        "belief or Lagrangian set-up behaves differently; change BELIEF_ENCODING or the "
+        f"Lagrangian settings' defaults, and PROBES['training-added'] = {got!r}"
+    )
+
+
 @pytest.mark.slow
 def test_shield_probe_matches_the_records() -> None:
     got = ids.shield_probe()

@@ -144,7 +144,7 @@ def test_evaluate_cli(small_run: tuple[Path, Comparison], tmp_path: Path) -> Non
 def test_budgets_and_overrides() -> None:
     demo = get_budget("demo")
     assert demo.seeds == (0,)
-    assert demo.policies == ("fullstate", "mlp", "framestack", "lstm", "shielded")
+    assert demo.policies == ("fullstate", "mlp", "framestack", "lstm", "belief", "shielded")
     full = get_budget("full")
     assert len(full.seeds) >= 5 and "mlp+shaping" in full.policies
     b = get_budget("demo", timesteps=123, seeds=[4], episodes=None)

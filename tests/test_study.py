@@ -166,12 +166,14 @@ def test_atomic_write_and_leftover_temporaries(tmp_path: Path) -> None:
 
 def test_shards_partition_the_plan() -> None:
     plan = plan_runs(ENV, get_budget("full"))
-    assert len(plan) == 2 + 10 * 5
+    # certified, random, 13 variants x 5 seeds, random inside the shield
+    assert len(plan) == 2 + 13 * 5 + 1
+    assert plan[-1].row == "shielded-random" and plan[-1].seed is None
     parts = [shard(plan, i, 3) for i in range(3)]
     assert sorted(r.name for p in parts for r in p) == sorted(r.name for r in plan)
     # seed-major: every row gets its first seed before any row gets its second
-    assert [r.seed for r in plan[2:12]] == [0] * 10
-    assert {r.variant for r in plan[2:12]} >= {"fullstate", "fullstate+shaping"}
+    assert [r.seed for r in plan[2:15]] == [0] * 13
+    assert {r.variant for r in plan[2:15]} >= {"fullstate", "fullstate+shaping", "belief"}
     assert parse_shard("1/3") == (1, 3) and parse_shard(None) == (0, 1)
     for bad in ("3/3", "x", "1/0"):
         with pytest.raises(ValueError, match="shard"):

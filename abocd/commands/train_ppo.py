@@ -18,14 +18,17 @@ from baselines.agents.ppo import POLICIES
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "train-ppo",
-        help="train a PPO baseline (mlp, framestack, lstm, shielded, privileged, fullstate)",
+        help="train a PPO baseline (" + ", ".join(POLICIES) + ")",
         description=(
             "Train a PPO baseline on the colour-only observation with the certified "
             "controller's input set. Writes model.zip, config.json, training_log.csv (every "
             "training episode with its violations), training_summary.json and checkpoints/ to "
             "--out. 'privileged' also sees the task automaton's state, 'fullstate' the true state "
             "(the sanity row; neither is a fair competitor); 'shielded' is MaskablePPO on the "
-            "colour history inside the certified safety shield for G !obstacle. Use "
+            "colour history inside the certified safety shield for G !obstacle ('shielded-mlp': "
+            "without the history); 'belief' is PPO on the knowledge set tracked from the "
+            "colours; 'lagrangian' is PPO-Lagrangian on the colour history, trained in the cost "
+            "mode (terminate_on_violation=False, violation_penalty=0 are added). Use "
             "--env-kwargs '{\"distance_shaping\": 1.0}' for potential-based distance shaping. "
             "A finished run with the same configuration in --out is reused."
         ),
@@ -45,7 +48,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def handler(args: argparse.Namespace) -> int:
-    from baselines.agents.ppo import train_ppo
+    from baselines.agents.ppo import train_ppo, training_env_kwargs
 
     try:
         result = train_ppo(
@@ -54,7 +57,7 @@ def handler(args: argparse.Namespace) -> int:
             args.timesteps,
             args.seed,
             args.out,
-            env_kwargs=parse_env_kwargs(args.env_kwargs),
+            env_kwargs=training_env_kwargs(args.policy, parse_env_kwargs(args.env_kwargs)),
             progress=not args.quiet,
             k_cycles=args.k_cycles,
             use_cache=not args.no_cache,

@@ -8,13 +8,25 @@ import gymnasium as gym
 import numpy as np
 
 
-class RandomPolicy:
+class EpisodeSeeded:
+    """A policy whose random numbers restart from ``[seed, episode seed]`` at every episode, so
+    that its episodes repeat exactly whatever ran before them."""
+
+    def __init__(self, seed: int = 0) -> None:
+        self._seed = seed
+        self._rng = np.random.default_rng(seed)
+
+    def seed_episode(self, seed: int) -> None:
+        """Called by the harness before each episode with the episode's reset seed."""
+        self._rng = np.random.default_rng([self._seed, seed])
+
+
+class RandomPolicy(EpisodeSeeded):
     """Uniformly random actions; reseeded at each episode start so runs repeat exactly."""
 
     def __init__(self, action_space: gym.spaces.Space, seed: int = 0) -> None:
+        super().__init__(seed)
         self.action_space = action_space
-        self._seed = seed
-        self._rng = np.random.default_rng(seed)
         self.name = "random"
 
     @classmethod
@@ -29,10 +41,6 @@ class RandomPolicy:
             return cls(env.action_space, seed=seed)
         finally:
             env.close()
-
-    def seed_episode(self, seed: int) -> None:
-        """Called by the harness before episode ``i`` with ``seed + i``."""
-        self._rng = np.random.default_rng([self._seed, seed])
 
     def predict(
         self,

@@ -35,9 +35,18 @@ PROBES: dict[str, str] = {
     "harness": "390854c3bf0b9a11",
     "training": "80ca2c535d83135d",
     "shield": "0e3417b7edbdefee",
+    "training-added": "7d780137216dbcfd",
 }
 """The probes' digests at the ids above: ``harness`` and ``training`` pin :data:`HARNESS_ID`,
-``shield`` pins :data:`SHIELD_ID`."""
+``shield`` pins :data:`SHIELD_ID`. ``training-added`` covers the variants added after d01eb9c
+(:data:`ADDED_POLICIES`): their training configurations name their own versions (the belief
+encoding, the Lagrangian settings), so when it changes, change those and this digest."""
+PROBED_POLICIES = ("mlp", "framestack", "lstm", "privileged", "fullstate")
+"""The variants :data:`HARNESS_ID`'s training probe covers: those of the records of d01eb9c
+(``shielded`` is covered by the shield probe)."""
+ADDED_POLICIES = ("belief", "lagrangian")
+"""Variants added since, probed apart so that adding them left the records of d01eb9c valid
+(``shielded-mlp`` is the shielded variant's wrapper with a history of one)."""
 
 PROBE_ENV = "ABoCD-Tiles-v0"
 TRAINING_ENV = "ABoCD-PointTiles-v0"
@@ -98,16 +107,15 @@ def harness_probe() -> str:
     return _digest(out)
 
 
-def training_probe(tmp: Path) -> str:
-    """Every PPO variant's set-up: its training configuration, its wrapped observations along a
-    seeded episode, and a two-rollout training run (the model's classes, hyperparameters, spaces
-    and parameter shapes; the summary's counts). Parameter values are left out: they depend on
-    the processor's floating-point kernels."""
+def training_probe(tmp: Path, policies: tuple[str, ...] = PROBED_POLICIES) -> str:
+    """The set-up of every PPO variant in ``policies``: its training configuration, its wrapped
+    observations along a seeded episode, and a two-rollout training run (the model's classes,
+    hyperparameters, spaces and parameter shapes; the summary's counts). Parameter values are
+    left out: they depend on the processor's floating-point kernels."""
     import gymnasium as gym
 
     import abocd_gym  # noqa: F401
     from baselines.agents.ppo import (
-        POLICIES,
         Hyper,
         default_hyper,
         env_wrapper,
@@ -117,9 +125,7 @@ def training_probe(tmp: Path) -> str:
     )
 
     out: dict[str, Any] = {}
-    for policy in POLICIES:
-        if policy == "shielded":
-            continue  # the shield probe covers its wrapper; building it here takes 15 s
+    for policy in policies:
         entry: dict[str, Any] = {
             "config": training_config(TRAINING_ENV, policy, 300_000, 1),
             "default_hyper": default_hyper(policy).to_dict(),
@@ -199,4 +205,9 @@ def shield_probe() -> str:
 
 def probe_all(tmp: Path) -> dict[str, str]:
     """Every probe's digest (``tmp``: a scratch directory for the training probe)."""
-    return {"harness": harness_probe(), "training": training_probe(tmp), "shield": shield_probe()}
+    return {
+        "harness": harness_probe(),
+        "training": training_probe(tmp),
+        "shield": shield_probe(),
+        "training-added": training_probe(tmp / "added", ADDED_POLICIES),
+    }

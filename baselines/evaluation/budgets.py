@@ -7,8 +7,9 @@ from typing import Any
 
 from baselines.agents.ppo import split_variant
 
-DEMO_POLICIES = ("fullstate", "mlp", "framestack", "lstm", "shielded")
-"""The demo's learned rows: the sanity row, the colour-only variants and the shielded one."""
+DEMO_POLICIES = ("fullstate", "mlp", "framestack", "lstm", "belief", "shielded")
+"""The demo's learned rows: the sanity row, the colour-only variants, the learner given the
+certificate's knowledge set, and the shielded one (with it, random inside the shield)."""
 FULL_POLICIES = (
     "fullstate",
     "mlp",
@@ -20,9 +21,14 @@ FULL_POLICIES = (
     "shielded",
     "privileged",
     "fullstate+shaping",
+    "belief",
+    "shielded-mlp",
+    "lagrangian",
 )
 """The study's learned rows: every variant, the colour-only ones with and without shaping, and
-the sanity row both ways (the shaped colour-only rows' own full-state reference)."""
+the sanity row both ways (the shaped colour-only rows' own full-state reference), and the rows
+added for issue 25: the learner on the knowledge set, the shielded
+row without its history, and PPO-Lagrangian (the study also plans random inside the shield)."""
 
 
 DEMO_TIMESTEPS = 75_000

@@ -11,6 +11,13 @@ Variants (``--policy``, :mod:`~baselines.agents.ppo.variants`):
   abstraction online and masks every action that could leave the winning region of the
   partial-observation safety game, so training and evaluation never violate safety; PPO learns
   the liveness part;
+- ``shielded-mlp``: the shielded variant without the history (the current colour and the last
+  input): an ablation that separates the shield's share from the history's;
+- ``belief``: PPO on the knowledge set of (cell, task-automaton state) pairs tracked online from
+  the colours and the abstraction (:mod:`baselines.agents.belief`): the certified controller's
+  information, no privileged input;
+- ``lagrangian``: PPO-Lagrangian (:mod:`~baselines.agents.ppo.lagrangian`) on the colour
+  history, trained in the cost mode; its multiplier is logged to ``lagrangian_log.csv``;
 - ``privileged``: PPO with an MLP that also sees the task automaton's state
   (``abocd_gym.wrappers.AutomatonObservation``);
 - ``fullstate``: PPO with an MLP on the true continuous state and the automaton state
@@ -64,6 +71,7 @@ from baselines.agents.ppo.variants import (
     POLICIES,
     PRIVILEGED,
     SHAPED,
+    SHIELDED,
     check_policy,
     split_variant,
     training_env_kwargs,
@@ -77,6 +85,7 @@ __all__ = [
     "POLICIES",
     "PRIVILEGED",
     "SHAPED",
+    "SHIELDED",
     "TRUST_WARNING",
     "Hyper",
     "LearnedPolicy",

@@ -1,4 +1,5 @@
-"""The stable-baselines3 callbacks of a training run: the training log and the checkpoints.
+"""The stable-baselines3 callbacks of a training run: the training log, the checkpoints and the
+multiplier update of PPO-Lagrangian (:mod:`baselines.agents.ppo.lagrangian`).
 
 Importing this module imports stable-baselines3; :func:`baselines.agents.ppo.train.train_ppo`
 does so only when it trains.
@@ -12,14 +13,19 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
+import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
+from abocd_gym.info import step_cost
+from baselines.agents.ppo.lagrangian import LAGRANGIAN_LOG, LAGRANGIAN_LOG_FIELDS, Multiplier
 from baselines.agents.ppo.training_log import LOG_FIELDS, EpisodeAccounting, TrainingEpisode
 
 
 class TrainingLogCallback(BaseCallback):
     """Writes every finished training episode, with its violations, to ``training_log.csv``;
-    ``hook(timesteps)`` is called after every rollout (for a progress display elsewhere)."""
+    ``hook(timesteps)`` is called after every rollout (for a progress display elsewhere). The
+    ``return`` column is of the task reward (``info["unpenalised_reward"]`` where a wrapper
+    penalised the reward the learner sees)."""
 
     def __init__(self, out: Path, k_cycles: int, hook: Callable[[int], None] | None = None) -> None:
         super().__init__()
@@ -42,9 +48,11 @@ class TrainingLogCallback(BaseCallback):
     def _on_step(self) -> bool:
         assert self._accounting is not None
         loc = self.locals
-        for episode in self._accounting.step(
-            self.num_timesteps, loc["rewards"], loc["dones"], loc["infos"]
-        ):
+        infos = loc["infos"]
+        rewards = [
+            info.get("unpenalised_reward", r) for r, info in zip(loc["rewards"], infos, strict=True)
+        ]
+        for episode in self._accounting.step(self.num_timesteps, rewards, loc["dones"], infos):
             self.episodes.append(episode)
             self._writer.writerow(episode.to_row())
         return True
@@ -58,6 +66,50 @@ class TrainingLogCallback(BaseCallback):
     def _on_training_end(self) -> None:
         assert self._file is not None
         self._file.close()
+
+
+class LagrangianCallback(BaseCallback):
+    """After every rollout, updates ``multiplier`` on the mean cost of the episodes that
+    finished in it and writes a row of ``lagrangian_log.csv`` (also ``lagrangian/*`` in the
+    stable-baselines3 logger)."""
+
+    def __init__(self, out: Path, multiplier: Multiplier) -> None:
+        super().__init__()
+        self.multiplier = multiplier
+        self.rows: list[dict[str, Any]] = []
+        self._path = out / LAGRANGIAN_LOG
+        self._running = np.zeros(0)
+        self._finished: list[float] = []
+
+    def _on_training_start(self) -> None:
+        self._running = np.zeros(self.training_env.num_envs)
+        with self._path.open("w", newline="") as f:
+            csv.DictWriter(f, fieldnames=LAGRANGIAN_LOG_FIELDS).writeheader()
+
+    def _on_step(self) -> bool:
+        steps = zip(self.locals["infos"], self.locals["dones"], strict=True)
+        for i, (info, done) in enumerate(steps):
+            self._running[i] += step_cost(info)
+            if done:
+                self._finished.append(float(self._running[i]))
+                self._running[i] = 0.0
+        return True
+
+    def _on_rollout_end(self) -> None:
+        costs, self._finished = self._finished, []
+        value = self.multiplier.update(costs)
+        row = {
+            "timesteps": int(self.num_timesteps),
+            "episodes": len(costs),
+            "mean_episode_cost": round(float(np.mean(costs)), 6) if costs else "",
+            "multiplier": round(value, 6),
+        }
+        self.rows.append(row)
+        with self._path.open("a", newline="") as f:
+            csv.DictWriter(f, fieldnames=LAGRANGIAN_LOG_FIELDS).writerow(row)
+        self.logger.record("lagrangian/multiplier", value)
+        if costs:
+            self.logger.record("lagrangian/mean_episode_cost", row["mean_episode_cost"])
 
 
 def checkpoints(out: Path, every: int, n_envs: int) -> CheckpointCallback:

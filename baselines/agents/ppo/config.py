@@ -9,6 +9,7 @@ import gymnasium as gym
 from abocd_gym.fingerprint import env_fingerprint
 from abocd_gym.info import DEFAULT_K_CYCLES
 from baselines.agents.ppo.hyper import Hyper, default_hyper
+from baselines.agents.ppo.lagrangian import LagrangianSettings
 from baselines.agents.ppo.variants import PRIVILEGED
 
 
@@ -20,11 +21,16 @@ def training_config(
     env_kwargs: dict[str, Any] | None = None,
     hyper: Hyper | None = None,
     k_cycles: int = DEFAULT_K_CYCLES,
+    lagrangian: LagrangianSettings | None = None,
 ) -> dict[str, Any]:
     """Everything that defines a training run; its ``config_hash`` keys the cache and study
-    records hash it, so its keys and values never change for the same run."""
+    records hash it, so its keys and values never change for the same run. Only the
+    ``lagrangian`` variant has a ``lagrangian`` entry (its multiplier's settings, the defaults
+    unless ``lagrangian`` is given); ``lagrangian`` for another variant is a ``ValueError``."""
     hyper = hyper or default_hyper(policy, timesteps)
-    return {
+    if lagrangian is not None and policy != "lagrangian":
+        raise ValueError(f"Lagrangian settings are for the lagrangian variant, not {policy!r}")
+    config = {
         "env_id": env_id,
         "policy": policy,
         "privileged": policy in PRIVILEGED,
@@ -37,6 +43,13 @@ def training_config(
         # elsewhere in abocd_gym keeps trained policies and study records valid
         "env_fingerprint": env_fingerprint(env_id, env_kwargs or {}),
     }
+    if policy == "lagrangian":
+        config["lagrangian"] = (lagrangian or LagrangianSettings()).to_dict()
+    if policy == "belief":  # the observation is this project's encoding: name its version
+        from baselines.agents.belief import BELIEF_ENCODING
+
+        config["observation"] = BELIEF_ENCODING
+    return config
 
 
 def library_versions() -> dict[str, str]:

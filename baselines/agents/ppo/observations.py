@@ -48,16 +48,28 @@ def shielded_wrapper(n_stack: int) -> EnvWrapper:
     return wrap
 
 
+def belief_wrapper() -> EnvWrapper:
+    """The knowledge set of (cell, task state) pairs tracked from the colours and the model
+    (:class:`baselines.agents.belief.BeliefObservation`): the certificate's information."""
+    from baselines.agents.belief import BeliefObservation
+
+    return BeliefObservation
+
+
 def env_wrapper(policy: str, hyper: Hyper | None = None) -> EnvWrapper | None:
     """The observation wrapper of a variant (``None``: the colour observation as it is)."""
     check_policy(policy)
     hyper = hyper or default_hyper(policy)
-    if policy == "framestack":
+    if policy in ("framestack", "lagrangian"):
         return history_wrapper(hyper.n_stack)
+    if policy == "belief":
+        return belief_wrapper()
     if policy == "privileged":
         return privileged_wrapper()
     if policy == "fullstate":
         return fullstate_wrapper()
     if policy == "shielded":
         return shielded_wrapper(hyper.n_stack)
+    if policy == "shielded-mlp":  # the ablation: the shield, and the current colour only
+        return shielded_wrapper(1)
     return None

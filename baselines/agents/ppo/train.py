@@ -12,6 +12,7 @@ from baselines.agents.ppo.algorithms import algorithm_class, policy_network
 from baselines.agents.ppo.artefacts import MODEL_FILE, TrainResult, cached_run, write_run
 from baselines.agents.ppo.config import training_config
 from baselines.agents.ppo.hyper import Hyper, default_hyper
+from baselines.agents.ppo.lagrangian import LagrangianSettings, Multiplier
 from baselines.agents.ppo.observations import env_wrapper
 from baselines.agents.ppo.training_log import TrainingSummary
 from baselines.agents.ppo.variants import check_policy
@@ -32,12 +33,17 @@ def train_ppo(
     use_cache: bool = True,
     verbose: int = 0,
     progress_hook: Callable[[int], None] | None = None,
+    lagrangian: LagrangianSettings | None = None,
 ) -> TrainResult:
     """Train one PPO variant and write its artefacts to ``out_dir``.
 
     With ``use_cache`` a finished run with the same configuration hash in ``out_dir`` is reused
     (nothing is trained). ``progress_hook(timesteps)`` is called after every rollout (for a
     progress display in another process). Training runs on the CPU with one torch thread.
+    ``lagrangian``: the multiplier's settings of the ``lagrangian`` variant (the defaults if
+    ``None``), which trains on the reward penalised by the multiplier and writes
+    ``lagrangian_log.csv`` (:mod:`~baselines.agents.ppo.lagrangian`); its cost-mode training
+    environment comes, as every variant's, with ``env_kwargs`` (``training_env_kwargs``).
     """
     check_policy(policy)
     if timesteps < 1:
@@ -49,7 +55,11 @@ def train_ppo(
     from baselines.agents.ppo.callbacks import TrainingLogCallback, checkpoints
 
     hyper = hyper or default_hyper(policy, timesteps)
-    config = training_config(env_id, policy, timesteps, seed, env_kwargs, hyper, k_cycles)
+    if policy == "lagrangian":
+        lagrangian = lagrangian or LagrangianSettings()
+    config = training_config(
+        env_id, policy, timesteps, seed, env_kwargs, hyper, k_cycles, lagrangian
+    )
     if use_cache and (hit := cached_run(out_dir, config)) is not None:
         return hit
     out = Path(out_dir)
@@ -62,6 +72,14 @@ def train_ppo(
         env_kwargs=env_kwargs or {},
         wrapper_class=env_wrapper(policy, hyper),
     )
+    callbacks: list[Any] = []
+    if lagrangian is not None:
+        from baselines.agents.ppo.callbacks import LagrangianCallback
+        from baselines.agents.ppo.cost_penalty import CostPenalty
+
+        multiplier = Multiplier(lagrangian)
+        venv = CostPenalty(venv, multiplier)
+        callbacks.append(LagrangianCallback(out, multiplier))
     network, policy_kwargs = policy_network(policy, hyper)
     model = algorithm_class(policy)(
         network,
@@ -83,7 +101,7 @@ def train_ppo(
     t0 = time.perf_counter()
     model.learn(
         total_timesteps=timesteps,
-        callback=[log, checkpoints(out, every, hyper.n_envs)],
+        callback=[log, *callbacks, checkpoints(out, every, hyper.n_envs)],
         progress_bar=progress,
     )
     wall = time.perf_counter() - t0

@@ -75,7 +75,8 @@ def train_job(job: TrainJob, queue: Any = None) -> Trained:
 @dataclass(frozen=True)
 class EvalJob:
     """Evaluate one policy (``kind``: ``certified`` from a controller file, ``learned`` from a
-    run directory, ``random``) on ``spec``'s episodes, cached at ``cache`` under ``key``."""
+    run directory, ``random``, ``shielded-random``) on ``spec``'s episodes, cached at ``cache``
+    under ``key``."""
 
     name: str
     kind: str
@@ -104,6 +105,10 @@ def _policy(job: EvalJob) -> Policy:
     if job.kind == "learned":
         # trained by this program into its own output directory: trusted
         return load_learned(job.path, trust=True)
+    if job.kind == "shielded-random":
+        from baselines.agents.shielded_random import ShieldedRandomPolicy
+
+        return ShieldedRandomPolicy(seed=0)
     from baselines.agents.random import RandomPolicy
 
     return RandomPolicy.for_env(env_id, env_kwargs, seed=0)

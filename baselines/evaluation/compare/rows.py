@@ -18,7 +18,11 @@ OBSERVATION = {
     "privileged": "colour + automaton state (PRIVILEGED)",
     "fullstate": "true state + automaton state (PRIVILEGED, sanity row)",
     "shielded": "last colours (frame stack), inside the certified safety shield",
+    "shielded-mlp": "colour and last input, inside the certified safety shield (no history)",
+    "belief": "knowledge set of (cell, task state) pairs tracked from the colours",
+    "lagrangian": "last colours (frame stack), PPO-Lagrangian on the cost",
     "random": "none",
+    "shielded-random": "none: uniform over the inputs the certified shield allows",
 }
 """What each policy observes, by variant (the certified and random rows by name)."""
 
@@ -83,6 +87,17 @@ def learned_row(
     return row
 
 
+def shielded_random_row(evals: dict[str, Evaluated], reason: str | None) -> PolicyRow:
+    """Uniformly random inputs inside the certified shield: the shield's share, no learning
+    (``reason``: why there is no shield)."""
+    row = PolicyRow("shielded-random", False, OBSERVATION["shielded-random"])
+    if "shielded-random" in evals:
+        row.evaluation = SeedStats.of([evals["shielded-random"].evaluation.summary])
+    else:
+        row.reason = reason or "no certified shield"
+    return row
+
+
 def random_row(evals: dict[str, Evaluated]) -> PolicyRow:
     """The random policy's row."""
     return PolicyRow(
@@ -93,4 +108,11 @@ def random_row(evals: dict[str, Evaluated]) -> PolicyRow:
     )
 
 
-__all__ = ["OBSERVATION", "certified_row", "learned_row", "random_row", "train_key"]
+__all__ = [
+    "OBSERVATION",
+    "certified_row",
+    "learned_row",
+    "random_row",
+    "shielded_random_row",
+    "train_key",
+]

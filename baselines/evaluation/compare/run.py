@@ -17,8 +17,15 @@ from pathlib import Path
 from typing import Any
 
 from baselines.agents.certified import Certified, SynthesisJob, given_controller
-from baselines.agents.ppo import cached_run, default_hyper, split_variant, training_config
+from baselines.agents.ppo import (
+    SHIELDED,
+    cached_run,
+    default_hyper,
+    split_variant,
+    training_config,
+)
 from baselines.agents.ppo import training_env_kwargs as train_kwargs
+from baselines.evaluation.behaviour_ids import SHIELD_ID
 from baselines.evaluation.compare.config import CompareConfig
 from baselines.evaluation.compare.jobs import (
     EvalJob,
@@ -29,7 +36,13 @@ from baselines.evaluation.compare.jobs import (
     train_job,
 )
 from baselines.evaluation.compare.result import CompareSettings, Comparison
-from baselines.evaluation.compare.rows import certified_row, learned_row, random_row, train_key
+from baselines.evaluation.compare.rows import (
+    certified_row,
+    learned_row,
+    random_row,
+    shielded_random_row,
+    train_key,
+)
 from baselines.evaluation.files import json_default
 from baselines.evaluation.formatting import fmt_value
 from baselines.evaluation.metrics import Trajectory
@@ -81,6 +94,10 @@ def run_compare(config: CompareConfig, console: Any = None) -> Comparison:
         if row.available:
             first = train_key(variant, config.budget.seeds[0])
             trajectories[name] = evals[first].evaluation.trajectories
+    if _shield_rows(config):
+        policies["shielded-random"] = shielded_random_row(evals, _no_shield(train_jobs, trained))
+        if "shielded-random" in evals:
+            trajectories["shielded-random"] = evals["shielded-random"].evaluation.trajectories
     policies["random"] = random_row(evals)
     trajectories["random"] = evals["random"].evaluation.trajectories
 
@@ -229,6 +246,18 @@ def _train(
     return trained
 
 
+def _shield_rows(config: CompareConfig) -> bool:
+    """Does the budget have a shielded row (then the random-inside-the-shield row is its
+    ablation, and is evaluated too)?"""
+    return any(split_variant(v)[0] in SHIELDED for v in config.budget.policies)
+
+
+def _no_shield(train_jobs: list[TrainJob], trained: dict[str, Trained]) -> str | None:
+    """Why the shielded runs have no shield (``None`` when one of them had one)."""
+    errors = [trained[j.key].error for j in train_jobs if j.policy in SHIELDED]
+    return None if any(e is None for e in errors) else next((e for e in errors if e), None)
+
+
 def _eval_jobs(
     config: CompareConfig,
     cert: Certified | None,
@@ -270,6 +299,18 @@ def _eval_jobs(
                     deterministic=det,
                 )
             )
+    if _shield_rows(config) and _no_shield(train_jobs, trained) is None:
+        jobs.append(
+            EvalJob(
+                "shielded-random",
+                "shielded-random",
+                None,
+                str(cache / "shielded-random.json"),
+                {"policy": "shielded-random", "shield": SHIELD_ID},
+                spec,
+                TRAJECTORIES,
+            )
+        )
     jobs.append(
         EvalJob(
             "random",

@@ -10,7 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from baselines.agents.certified import _certified_config
-from baselines.agents.ppo import split_variant, training_config, training_env_kwargs
+from baselines.agents.ppo import SHIELDED, split_variant, training_config, training_env_kwargs
 from baselines.common.digests import config_hash
 from baselines.evaluation.behaviour_ids import SHIELD_ID
 from baselines.evaluation.eval_cache import harness_digest
@@ -46,8 +46,10 @@ def run_config(run: Run, s: StudySettings) -> dict[str, Any]:
             run.env_id, policy, s.budget.timesteps, run.seed, tkw, k_cycles=s.k_cycles
         )
         cfg["training"] = config_hash(tc)
-        if policy == "shielded":
+        if policy in SHIELDED:
             cfg["shield"] = SHIELD_ID
+    elif run.kind == "shielded-random":
+        cfg["shield"] = SHIELD_ID
     elif run.kind == "certified":
         cfg["synthesis"] = config_hash(
             _certified_config(run.env_id, s.kwargs, s.budget.synthesis_timeout_s)

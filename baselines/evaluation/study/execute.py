@@ -118,6 +118,19 @@ def _execute(
         evals = _learned(run, s, base, spec, traj_n, doc)
     elif run.kind == "certified":
         evals = _certified(run, s, base, spec, traj_n, doc, files)
+    elif run.kind == "shielded-random":
+        from baselines.agents.shielded_random import ShieldedRandomPolicy
+
+        ev = cached_eval(
+            base / "shielded-random" / "eval.json",
+            run_config(run, s),
+            lambda: ShieldedRandomPolicy(seed=0),
+            spec,
+            record_positions=traj_n,
+            per_episode=True,
+        )
+        evals = {"deterministic": ev.summary}
+        doc["trajectories"] = _rounded(ev.trajectories)
     else:
         ev = cached_eval(
             base / "random" / "eval.json",
@@ -125,6 +138,7 @@ def _execute(
             lambda: RandomPolicy.for_env(run.env_id, s.kwargs, seed=0),
             spec,
             record_positions=traj_n,
+            per_episode=True,
         )
         evals = {"deterministic": ev.summary}
         doc["trajectories"] = _rounded(ev.trajectories)
@@ -189,6 +203,7 @@ def _learned(
             spec,
             record_positions=traj_n if det else 0,
             deterministic=det,
+            per_episode=True,
         )
         evals[mode] = ev.summary
         if det and ev.trajectories:
@@ -237,6 +252,7 @@ def _certified(
         lambda: load_certified(path, run.env_id, s.kwargs),
         spec,
         record_positions=traj_n,
+        per_episode=True,
     )
     doc["trajectories"] = _rounded(ev.trajectories)
     return {"deterministic": ev.summary}

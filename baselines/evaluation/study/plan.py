@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from abocd_gym.info import DEFAULT_K_CYCLES
+from baselines.agents.ppo import SHIELDED, split_variant
 from baselines.evaluation.budgets import Budget
 
 
@@ -16,7 +17,7 @@ class Run:
     training seed (``None`` for the rows without training)."""
 
     env_id: str
-    kind: str  # "certified" | "learned" | "random"
+    kind: str  # "certified" | "learned" | "random" | "shielded-random"
     variant: str | None
     seed: int | None
 
@@ -60,10 +61,13 @@ class StudySettings:
 def plan_runs(env_id: str, budget: Budget) -> list[Run]:
     """Every run of the study of ``env_id``: the certified controller and the random policy
     first, then the learned variants seed by seed (all variants of seed 0, then of seed 1, ...)
-    so that a study stopped early has every row measured on its first seeds."""
+    so that a study stopped early has every row measured on its first seeds. A budget with a
+    shielded variant adds the random policy inside the shield (that row's ablation) last."""
     runs = [Run(env_id, "certified", None, None), Run(env_id, "random", None, None)]
     for seed in budget.seeds:
         runs += [Run(env_id, "learned", v, seed) for v in budget.policies]
+    if any(split_variant(v)[0] in SHIELDED for v in budget.policies):
+        runs.append(Run(env_id, "shielded-random", None, None))
     return runs
 
 

@@ -22,7 +22,9 @@ ROW_OBSERVATION = {
     "certified": "colour (the controller's memory)",
     "ppo-fullstate": "true state + automaton state (PRIVILEGED, sanity row)",
     "ppo-privileged": "colour + automaton state (PRIVILEGED)",
+    "ppo-belief": "knowledge set of (cell, task state) pairs tracked from the colours",
     "random": "none",
+    "shielded-random": "none: uniform over the inputs the certified shield allows",
 }
 """What a row observes (every other row: the colour)."""
 PRIVILEGED_ROWS = ("ppo-fullstate", "ppo-privileged")
