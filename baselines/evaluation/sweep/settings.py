@@ -58,6 +58,18 @@ SETTINGS: dict[str, dict[str, object]] = {
         "ent_coef": 0.01,
         "gamma": 0.999,
     },
+    # a setting chosen apart from this project's sweep (issue 25): 8 x 1,024-step rollouts,
+    # 512-sample minibatches, a longer horizon, a small entropy bonus and a 256 x 256 network;
+    # with distance shaping it learned the full-state task on ABoCD-PaperTiles-v0 in 303k steps
+    "wide-8env": {
+        "n_envs": 8,
+        "n_steps": 1024,
+        "batch_size": 512,
+        "n_epochs": 10,
+        "ent_coef": 0.01,
+        "gamma": 0.995,
+        "net_arch": (256, 256),
+    },
 }
 """Every named setting: the hyperparameters it changes."""
 
