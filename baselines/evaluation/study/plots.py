@@ -4,6 +4,7 @@ performance profiles over training seeds."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -11,6 +12,15 @@ from baselines.evaluation.plots import COLOURS, pyplot
 from baselines.evaluation.study.result import StudyResult
 from baselines.evaluation.study.seed_statistics import performance_profiles
 from baselines.evaluation.study.stats import LEARNED_AT
+
+
+def _save(fig: Any, title: str, path: Path) -> bool:
+    """Title, lay out, write and close ``fig``; ``True`` (the plot was written)."""
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    pyplot().close(fig)
+    return True
 
 
 def cost_plot(res: StudyResult, path: Path) -> bool:
@@ -42,11 +52,7 @@ def cost_plot(res: StudyResult, path: Path) -> bool:
         a.set_xlabel("environment steps during training (per seed)")
         a.grid(alpha=0.3)
     a1.legend(fontsize=7, loc="upper left")
-    fig.suptitle(f"{res.env_id}: training cost and progress, mean over finished seeds", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return True
+    return _save(fig, f"{res.env_id}: training cost and progress, mean over finished seeds", path)
 
 
 def seed_plot(res: StudyResult, path: Path) -> bool:
@@ -86,15 +92,11 @@ def seed_plot(res: StudyResult, path: Path) -> bool:
     for a in (a1, a2):
         a.grid(alpha=0.3, axis="x")
     a1.legend(fontsize=7, loc="lower right")
-    fig.suptitle(
+    title = (
         f"{res.env_id}: every training seed of every row, "
-        f"{res.settings.episodes} evaluation episodes each",
-        fontsize=10,
+        f"{res.settings.episodes} evaluation episodes each"
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return True
+    return _save(fig, title, path)
 
 
 def profile_plot(res: StudyResult, path: Path) -> bool:
@@ -129,15 +131,11 @@ def profile_plot(res: StudyResult, path: Path) -> bool:
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("share of training seeds with satisfaction > tau")
     axes[1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    fig.suptitle(
+    title = (
         f"{res.env_id}: performance profiles over training seeds (rliable score distributions, "
-        f"95 % stratified-bootstrap bands, {prof.reps:,} resamples)",
-        fontsize=10,
+        f"95 % stratified-bootstrap bands, {prof.reps:,} resamples)"
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return True
+    return _save(fig, title, path)
 
 
 __all__ = ["cost_plot", "profile_plot", "seed_plot"]
