@@ -30,6 +30,10 @@ COLOURS = {
     "ppo-framestack+shaping": "gold",
     "ppo-lstm+shaping": "tab:olive",
     "ppo-fullstate+shaping": "tab:pink",
+    "ppo-belief": "darkblue",
+    "ppo-shielded-mlp": "darkred",
+    "ppo-lagrangian": "teal",
+    "shielded-random": "salmon",
 }
 
 

@@ -117,7 +117,8 @@ def compare_rows(
     trained the same way (the cost of seeing less than the state: a shaped row against the
     shaped full-state row where there is one), and the shielded row against the plain
     colour-only mlp row (what the shield adds) and the shielded row without its history against
-    the shielded row (what the history adds). A pair is left out while either row has no
+    the shielded row (what the history adds), and the belief row against the mlp row (what the
+    knowledge set adds). A pair is left out while either row has no
     finished seed. ``p_holm`` is Holm-adjusted over the comparisons returned (one family).
     """
     rows = result.policies
@@ -131,6 +132,8 @@ def compare_rows(
             pairs.append((n, shaped_ref if shaped and shaped_ref in rows else REFERENCE))
         if "ppo-shielded" in rows and "ppo-mlp" in rows:
             pairs.append(("ppo-shielded", "ppo-mlp"))
+        if "ppo-belief" in rows and "ppo-mlp" in rows:
+            pairs.append(("ppo-belief", "ppo-mlp"))  # what the knowledge set adds
         if "ppo-shielded-mlp" in rows and "ppo-shielded" in rows:
             pairs.append(("ppo-shielded-mlp", "ppo-shielded"))  # what the history adds
     out = []
