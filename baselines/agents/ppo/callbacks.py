@@ -16,7 +16,6 @@ from typing import IO, Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
-from abocd_gym.info import step_cost
 from baselines.agents.ppo.lagrangian import LAGRANGIAN_LOG, LAGRANGIAN_LOG_FIELDS, Multiplier
 from baselines.agents.ppo.training_log import LOG_FIELDS, EpisodeAccounting, TrainingEpisode
 
@@ -70,33 +69,28 @@ class TrainingLogCallback(BaseCallback):
 
 class LagrangianCallback(BaseCallback):
     """After every rollout, updates ``multiplier`` on the mean cost of the episodes that
-    finished in it and writes a row of ``lagrangian_log.csv`` (also ``lagrangian/*`` in the
-    stable-baselines3 logger)."""
+    finished in it (as ``log``, the run's :class:`TrainingLogCallback`, accounted them; it must
+    come first in the callback list) and writes a row of ``lagrangian_log.csv`` (also
+    ``lagrangian/*`` in the stable-baselines3 logger)."""
 
-    def __init__(self, out: Path, multiplier: Multiplier) -> None:
+    def __init__(self, out: Path, multiplier: Multiplier, log: TrainingLogCallback) -> None:
         super().__init__()
         self.multiplier = multiplier
         self.rows: list[dict[str, Any]] = []
         self._path = out / LAGRANGIAN_LOG
-        self._running = np.zeros(0)
-        self._finished: list[float] = []
+        self._log = log
+        self._seen = 0
 
     def _on_training_start(self) -> None:
-        self._running = np.zeros(self.training_env.num_envs)
         with self._path.open("w", newline="") as f:
             csv.DictWriter(f, fieldnames=LAGRANGIAN_LOG_FIELDS).writeheader()
 
     def _on_step(self) -> bool:
-        steps = zip(self.locals["infos"], self.locals["dones"], strict=True)
-        for i, (info, done) in enumerate(steps):
-            self._running[i] += step_cost(info)
-            if done:
-                self._finished.append(float(self._running[i]))
-                self._running[i] = 0.0
         return True
 
     def _on_rollout_end(self) -> None:
-        costs, self._finished = self._finished, []
+        costs = [e.cost for e in self._log.episodes[self._seen :]]
+        self._seen = len(self._log.episodes)
         value = self.multiplier.update(costs)
         row = {
             "timesteps": int(self.num_timesteps),

@@ -72,14 +72,12 @@ def train_ppo(
         env_kwargs=env_kwargs or {},
         wrapper_class=env_wrapper(policy, hyper),
     )
-    callbacks: list[Any] = []
+    multiplier = None
     if lagrangian is not None:
-        from baselines.agents.ppo.callbacks import LagrangianCallback
         from baselines.agents.ppo.cost_penalty import CostPenalty
 
         multiplier = Multiplier(lagrangian)
         venv = CostPenalty(venv, multiplier)
-        callbacks.append(LagrangianCallback(out, multiplier))
     network, policy_kwargs = policy_network(policy, hyper)
     model = algorithm_class(policy)(
         network,
@@ -98,10 +96,15 @@ def train_ppo(
     )
     every = checkpoint_every or max(timesteps // 4, hyper.n_envs * hyper.n_steps)
     log = TrainingLogCallback(out, k_cycles, progress_hook)
+    callbacks: list[Any] = [log]
+    if multiplier is not None:
+        from baselines.agents.ppo.callbacks import LagrangianCallback
+
+        callbacks.append(LagrangianCallback(out, multiplier, log))  # reads the log's episodes
     t0 = time.perf_counter()
     model.learn(
         total_timesteps=timesteps,
-        callback=[log, *callbacks, checkpoints(out, every, hyper.n_envs)],
+        callback=[*callbacks, checkpoints(out, every, hyper.n_envs)],
         progress_bar=progress,
     )
     wall = time.perf_counter() - t0
