@@ -48,18 +48,12 @@ class BeliefError(ValueError):
 
 
 def _letter_masks(system: FiniteSystem, letter_of_bits: Array) -> Array:
-    """Per state, the bitmask over monitor letters of the valuations it may produce."""
-    n_props = len(system.propositions)
-    n_vals = 1 << n_props
-    vals = np.arange(n_vals, dtype=np.int64)
-    bit = 1 << np.arange(n_props, dtype=np.int64)
-    must = system.pred_must.astype(np.int64) @ bit
-    may = system.pred_may.astype(np.int64) @ bit
-    # valuation v is possible in x iff must(x) <= v <= may(x) as bit sets
-    ok = ((vals[None, :] & must[:, None]) == must[:, None]) & ((vals[None, :] & ~may[:, None]) == 0)
+    """Per state, the bitmask over monitor letters of the valuations it may produce
+    (:meth:`FiniteSystem.valuations`, each mapped to its letter by ``letter_of_bits``)."""
     out = np.zeros(system.n_states, dtype=np.int64)
-    for v in range(n_vals):
-        out[ok[:, v]] |= np.int64(1) << int(letter_of_bits[v])
+    for x in range(system.n_states):
+        for v in system.valuations(x):
+            out[x] |= np.int64(1) << int(letter_of_bits[v])
     return out
 
 
@@ -301,7 +295,7 @@ class BeliefObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
             np.asarray(low, np.float32), np.asarray(high, np.float32), dtype=np.float32
         )
 
-    def _encode(self) -> Array:
+    def _encode(self, pairs: int) -> Array:
         t = self.tracker
         out = np.zeros(self.observation_space.shape, dtype=np.float32)
         xy = self._xy[t.cells]
@@ -309,7 +303,7 @@ class BeliefObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
         if self._heading is not None:
             parts.append(self._heading[t.cells].mean(axis=0))
         on = (t.qmask[:, None] >> np.arange(self._n_q)[None, :] & 1).astype(bool)
-        parts += [on.mean(axis=0), xy.std(axis=0), [np.log1p(t.n_pairs) / self._log_all]]
+        parts += [on.mean(axis=0), xy.std(axis=0), [np.log1p(pairs) / self._log_all]]
         out[: self._n_summary] = np.concatenate([np.asarray(v, dtype=float) for v in parts])
         b = self._bin[t.cells]
         for q in range(self._n_q):
@@ -322,7 +316,8 @@ class BeliefObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.tracker.reset(self._quantize(obs))
         if self._prune and not info.get("violation", False):
             self.tracker.keep_states(self._alive)
-        return self._encode(), {**info, "belief_pairs": self.tracker.n_pairs}
+        pairs = self.tracker.n_pairs
+        return self._encode(pairs), {**info, "belief_pairs": pairs}
 
     def step(self, action: Any) -> tuple[Array, float, bool, bool, dict[str, Any]]:
         """Step, then advance the knowledge set by the action and the new reading."""
@@ -332,7 +327,8 @@ class BeliefObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
             self.tracker.step(a, self._quantize(obs))
             if self._prune:
                 self.tracker.keep_states(self._alive)
-        return self._encode(), r, term, trunc, {**info, "belief_pairs": self.tracker.n_pairs}
+        pairs = self.tracker.n_pairs
+        return self._encode(pairs), r, term, trunc, {**info, "belief_pairs": pairs}
 
 
 __all__ = ["BELIEF_ENCODING", "MAX_BINS", "BeliefError", "BeliefObservation", "KnowledgeTracker"]
