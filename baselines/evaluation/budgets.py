@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Any
 
-from baselines.agents.ppo import split_variant
+from baselines.agents.ppo import SHIELDED, split_variant
 
 DEMO_POLICIES = ("fullstate", "mlp", "framestack", "lstm", "belief", "shielded")
 """The demo's learned rows: the sanity row, the colour-only variants, the learner given the
@@ -45,6 +45,12 @@ class Budget:
     synthesis_timeout_s: float
     policies: tuple[str, ...] = DEMO_POLICIES
     description: str = ""
+
+    @property
+    def shielded(self) -> bool:
+        """Has the budget a shielded row (then random inside the shield, its ablation, is
+        measured too)?"""
+        return any(split_variant(v)[0] in SHIELDED for v in self.policies)
 
 
 BUDGETS: dict[str, Budget] = {

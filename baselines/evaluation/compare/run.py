@@ -94,7 +94,7 @@ def run_compare(config: CompareConfig, console: Any = None) -> Comparison:
         if row.available:
             first = train_key(variant, config.budget.seeds[0])
             trajectories[name] = evals[first].evaluation.trajectories
-    if _shield_rows(config):
+    if config.budget.shielded:
         policies["shielded-random"] = shielded_random_row(evals, _no_shield(train_jobs, trained))
         if "shielded-random" in evals:
             trajectories["shielded-random"] = evals["shielded-random"].evaluation.trajectories
@@ -246,12 +246,6 @@ def _train(
     return trained
 
 
-def _shield_rows(config: CompareConfig) -> bool:
-    """Does the budget have a shielded row (then the random-inside-the-shield row is its
-    ablation, and is evaluated too)?"""
-    return any(split_variant(v)[0] in SHIELDED for v in config.budget.policies)
-
-
 def _no_shield(train_jobs: list[TrainJob], trained: dict[str, Trained]) -> str | None:
     """Why the shielded runs have no shield (``None`` when one of them had one)."""
     errors = [trained[j.key].error for j in train_jobs if j.policy in SHIELDED]
@@ -299,7 +293,7 @@ def _eval_jobs(
                     deterministic=det,
                 )
             )
-    if _shield_rows(config) and _no_shield(train_jobs, trained) is None:
+    if config.budget.shielded and _no_shield(train_jobs, trained) is None:
         jobs.append(
             EvalJob(
                 "shielded-random",

@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import Any
 
 from abocd_gym.info import DEFAULT_K_CYCLES
-from baselines.agents.ppo import SHIELDED, split_variant
 from baselines.evaluation.budgets import Budget
 
 
@@ -66,7 +65,7 @@ def plan_runs(env_id: str, budget: Budget) -> list[Run]:
     runs = [Run(env_id, "certified", None, None), Run(env_id, "random", None, None)]
     for seed in budget.seeds:
         runs += [Run(env_id, "learned", v, seed) for v in budget.policies]
-    if any(split_variant(v)[0] in SHIELDED for v in budget.policies):
+    if budget.shielded:
         runs.append(Run(env_id, "shielded-random", None, None))
     return runs
 
