@@ -42,6 +42,11 @@ class SeedStats:
             per_seed=list(summaries),
         )
 
+    @property
+    def rates(self) -> list[float]:
+        """The satisfaction rate of each training seed."""
+        return [float(s["satisfaction_rate"]) for s in self.per_seed]
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "metrics": self.metrics,

@@ -113,7 +113,7 @@ def profile_plot(res: StudyResult, path: Path) -> bool:
         for name, row in rows:
             stats = row.evaluation if mode == "deterministic" else row.stochastic
             if stats is not None:
-                rates[name] = [float(s["satisfaction_rate"]) for s in stats.per_seed]
+                rates[name] = stats.rates
         prof = performance_profiles(rates)
         x = 100 * prof.taus
         for name, y in prof.profiles.items():

@@ -73,7 +73,7 @@ class Rows(Protocol):
 
 def seed_rates(row: PolicyRow) -> list[float]:
     """The deterministic satisfaction rate of each finished training seed of a study row."""
-    return [float(s["satisfaction_rate"]) for s in row.per_seed]
+    return row.evaluation.rates if row.evaluation else []
 
 
 def learned_count(rates: Sequence[float], threshold: float = LEARNED_AT) -> int:

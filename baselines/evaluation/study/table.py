@@ -103,7 +103,7 @@ def _seed_cells(stats: SeedStats | None) -> list[str]:
     """IQM and mean with their bootstrap intervals, or why there are none."""
     if stats is None:
         return ["-", "-"]
-    rates = [float(s["satisfaction_rate"]) for s in stats.per_seed]
+    rates = stats.rates
     if len(rates) < 2:
         return ["1 seed: no interval", "1 seed: no interval"]
     est = seed_estimates(rates)
