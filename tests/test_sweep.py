@@ -93,3 +93,26 @@ def test_sweep_rejects_an_unknown_setting(tmp_path: Path) -> None:
     done = subprocess.run([sys.executable, str(SCRIPT), *argv], capture_output=True, text=True)
     assert done.returncode == 2 and "unknown settings" in done.stderr
     assert not (tmp_path / "s.json").exists()
+
+
+def test_sweep_trains_the_lagrangian_variant_in_the_cost_mode(tmp_path: Path) -> None:
+    """As the study does: the Lagrangian variant trains where a violation costs and the
+    episode goes on (with the sweep's shaping beside it), and its multiplier is logged."""
+    config = SweepConfig(
+        settings=("wide-8env",),
+        envs=(ENV,),
+        seeds=(0,),
+        timesteps=128,
+        episodes=2,
+        shaping=0.5,
+        policy="lagrangian",
+        out=tmp_path / "sweep",
+        json_path=tmp_path / "sweep.json",
+    )
+    (run,) = run_sweep(config)["runs"].values()
+    assert run["env_kwargs"] == {
+        "distance_shaping": 0.5,
+        "terminate_on_violation": False,
+        "violation_penalty": 0.0,
+    }
+    assert list((tmp_path / "sweep").rglob("lagrangian_log.csv"))

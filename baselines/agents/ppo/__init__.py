@@ -53,7 +53,7 @@ Importing this package does not import stable-baselines3 or torch; training and 
 
 from baselines.agents.ppo.artefacts import TrainResult, cached_run
 from baselines.agents.ppo.config import training_config
-from baselines.agents.ppo.hyper import Hyper, default_hyper
+from baselines.agents.ppo.hyper import Hyper, default_hyper, fit_rollout
 from baselines.agents.ppo.learned_policy import LearnedPolicy
 from baselines.agents.ppo.load import TRUST_WARNING, UntrustedModelError, load_learned
 from baselines.agents.ppo.observations import env_wrapper
@@ -97,6 +97,7 @@ __all__ = [
     "check_policy",
     "default_hyper",
     "env_wrapper",
+    "fit_rollout",
     "load_learned",
     "read_training_log",
     "split_variant",

@@ -53,8 +53,12 @@ def default_hyper(policy: str, timesteps: int | None = None) -> Hyper:
     """
     check_policy(policy)
     h = Hyper(n_envs=4, n_steps=128, batch_size=512, n_epochs=4) if policy == "lstm" else Hyper()
-    if timesteps is not None and timesteps < h.n_envs * h.n_steps:
-        # a smoke run: one short rollout instead of a full one
-        n_steps = max(16, timesteps // h.n_envs)
-        h = dataclasses.replace(h, n_steps=n_steps, batch_size=n_steps * h.n_envs)
-    return h
+    return fit_rollout(h, timesteps)
+
+
+def fit_rollout(hyper: Hyper, timesteps: int | None) -> Hyper:
+    """``hyper``, or for a run shorter than one rollout (a smoke run) one short rollout."""
+    if timesteps is not None and timesteps < hyper.n_envs * hyper.n_steps:
+        n_steps = max(16, timesteps // hyper.n_envs)
+        return dataclasses.replace(hyper, n_steps=n_steps, batch_size=n_steps * hyper.n_envs)
+    return hyper

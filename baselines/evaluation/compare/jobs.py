@@ -10,6 +10,7 @@ from typing import Any
 
 from baselines.agents.ppo import TrainingSummary, load_learned, train_ppo
 from baselines.evaluation.eval_cache import EvalSpec, Evaluation, cached_eval
+from baselines.evaluation.floor_hyper import floor_hyper
 from baselines.evaluation.harness import Policy
 
 
@@ -62,6 +63,7 @@ def train_job(job: TrainJob, queue: Any = None) -> Trained:
             job.seed,
             job.out_dir,
             env_kwargs=job.env_kwargs,
+            hyper=floor_hyper(job.env_id, job.policy, job.timesteps),
             progress=job.progress and queue is None,
             k_cycles=job.k_cycles,
             use_cache=job.use_cache,

@@ -20,7 +20,6 @@ from baselines.agents.certified import Certified, SynthesisJob, given_controller
 from baselines.agents.ppo import (
     SHIELDED,
     cached_run,
-    default_hyper,
     split_variant,
     training_config,
 )
@@ -44,6 +43,7 @@ from baselines.evaluation.compare.rows import (
     train_key,
 )
 from baselines.evaluation.files import json_default
+from baselines.evaluation.floor_hyper import floor_hyper
 from baselines.evaluation.formatting import fmt_value
 from baselines.evaluation.metrics import Trajectory
 from baselines.evaluation.parallel import default_workers, run_jobs
@@ -219,8 +219,9 @@ def _train(
     trained: dict[str, Trained] = {}
     todo = []
     for j in jobs:
+        hyper = floor_hyper(j.env_id, j.policy, j.timesteps)
         cfg = training_config(
-            j.env_id, j.policy, j.timesteps, j.seed, j.env_kwargs, k_cycles=j.k_cycles
+            j.env_id, j.policy, j.timesteps, j.seed, j.env_kwargs, hyper, k_cycles=j.k_cycles
         )
         hit = cached_run(j.out_dir, cfg) if config.use_cache else None
         if hit is None:
@@ -351,7 +352,10 @@ def _settings(config: CompareConfig, workers: int) -> CompareSettings:
         synthesis_timeout_s=b.synthesis_timeout_s,
         env_kwargs=config.env_kwargs or {},
         workers=workers,
-        hyper={v: default_hyper(split_variant(v)[0], b.timesteps).to_dict() for v in b.policies},
+        hyper={
+            v: floor_hyper(config.env_id, split_variant(v)[0], b.timesteps).to_dict()
+            for v in b.policies
+        },
     )
 
 

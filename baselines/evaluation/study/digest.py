@@ -14,6 +14,7 @@ from baselines.agents.ppo import SHIELDED, split_variant, training_config, train
 from baselines.common.digests import config_hash
 from baselines.evaluation.behaviour_ids import SHIELD_ID
 from baselines.evaluation.eval_cache import harness_digest
+from baselines.evaluation.floor_hyper import floor_hyper
 from baselines.evaluation.study.plan import Run, StudySettings
 from baselines.evaluation.study.records import RECORD_SCHEMA
 
@@ -42,8 +43,9 @@ def run_config(run: Run, s: StudySettings) -> dict[str, Any]:
         assert run.variant is not None and run.seed is not None
         policy, _ = split_variant(run.variant)
         tkw = training_env_kwargs(run.variant, s.kwargs)
+        hyper = floor_hyper(run.env_id, policy, s.budget.timesteps)
         tc = training_config(
-            run.env_id, policy, s.budget.timesteps, run.seed, tkw, k_cycles=s.k_cycles
+            run.env_id, policy, s.budget.timesteps, run.seed, tkw, hyper, k_cycles=s.k_cycles
         )
         cfg["training"] = config_hash(tc)
         if policy in SHIELDED:

@@ -17,10 +17,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from baselines.agents.ppo import PRIVILEGED, default_hyper, split_variant, training_env_kwargs
+from baselines.agents.ppo import PRIVILEGED, split_variant, training_env_kwargs
 from baselines.agents.random import RandomPolicy
 from baselines.evaluation.eval_cache import EvalSpec, Evaluation, cached_eval
 from baselines.evaluation.files import write_atomic, write_bytes_atomic
+from baselines.evaluation.floor_hyper import floor_hyper
 from baselines.evaluation.metrics import Trajectory
 from baselines.evaluation.provenance import machine, utc_now, versions
 from baselines.evaluation.study.digest import eval_settings, run_config
@@ -165,11 +166,12 @@ def _learned(
     policy, shaped = split_variant(run.variant)
     tkw = training_env_kwargs(run.variant, s.kwargs)
     out = base / "ppo" / run.variant / f"seed{run.seed}"
+    hyper = floor_hyper(run.env_id, policy, s.budget.timesteps)
     doc.update(
         privileged=policy in PRIVILEGED,
         shaped=shaped,
         training_env_kwargs=tkw,
-        hyper=default_hyper(policy, s.budget.timesteps).to_dict(),
+        hyper=hyper.to_dict(),
     )
     try:
         tr = train_ppo(
@@ -179,6 +181,7 @@ def _learned(
             run.seed,
             out,
             env_kwargs=tkw,
+            hyper=hyper,
             progress=False,
             k_cycles=s.k_cycles,
         )

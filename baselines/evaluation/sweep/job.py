@@ -44,13 +44,15 @@ def sweep_run(job: SweepJob) -> dict[str, Any]:
     """Train and evaluate one (setting, environment, seed); write its record; return it."""
     import torch
 
-    from baselines.agents.ppo import load_learned, train_ppo
+    from baselines.agents.ppo import load_learned, train_ppo, training_env_kwargs
     from baselines.evaluation.files import write_bytes_atomic
     from baselines.evaluation.harness import evaluate
 
     torch.set_num_threads(1)
     hyper = hyper_of(job.setting)
-    env_kwargs = {"distance_shaping": job.shaping} if job.shaping else None
+    # the shaping coefficient, and the cost mode for the Lagrangian variant (as the study trains it)
+    shaping = {"distance_shaping": job.shaping} if job.shaping else {}
+    env_kwargs = training_env_kwargs(job.policy, shaping) or None
     t0 = time.perf_counter()
     tr = train_ppo(
         job.env_id,
