@@ -188,6 +188,7 @@ def test_campaign_rebuilds_the_table_only(study: tuple[Path, Path, dict[str, int
     assert (root / ENV / "table.md").read_text().count("incomplete: 1 of 2") == 1
     assert (root / ENV / "training_cost.png").stat().st_size > 0
     assert (root / ENV / "per_seed.png").stat().st_size > 0
+    assert (root / ENV / "learning_curves.png").stat().st_size > 0
     with pytest.raises(ValueError, match="shard"):
         run_campaign(Campaign((ENV,), _budget(), root, scratch, shard_spec="2/2"))
 

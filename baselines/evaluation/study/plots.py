@@ -1,5 +1,5 @@
-"""The study's pictures: training cost against steps per row, every seed of every row, and the
-performance profiles over training seeds."""
+"""The study's pictures: training cost against steps per row, the learning curve of every seed,
+every seed of every row, and the performance profiles over training seeds."""
 
 from __future__ import annotations
 
@@ -138,4 +138,42 @@ def profile_plot(res: StudyResult, path: Path) -> bool:
     return _save(fig, title, path)
 
 
-__all__ = ["cost_plot", "profile_plot", "seed_plot"]
+def curve_plot(res: StudyResult, path: Path) -> bool:
+    """The learning curve of every training seed, one panel per learned row: the satisfied
+    share of the last 50 training episodes against environment steps, with the "learned"
+    threshold. The curves are sampled at most 40 times per seed (``execute.CURVE_POINTS``), so a
+    lone satisfied episode may fall between samples. ``False`` when no learned run has a curve
+    yet."""
+    learned = [(n, r) for n, r in res.policies.items() if r.curves]
+    if not learned:
+        return False
+    plt = pyplot()
+    cols = min(4, len(learned))
+    rows = -(-len(learned) // cols)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(3.4 * cols, 2.5 * rows + 0.6), sharex=True, sharey=True, squeeze=False
+    )
+    for ax, (name, row) in zip(axes.flat, learned, strict=False):
+        curves = row.curves or []
+        col = COLOURS.get(name, "tab:gray")
+        for c in curves:
+            ax.plot(np.array(c["timesteps"]) / 1000, c["satisfied_last50"], color=col, lw=1)
+        above = sum(max(c["satisfied_last50"], default=0) > 0 for c in curves)
+        ax.axhline(LEARNED_AT, color="black", ls=":", lw=1)
+        ax.set_title(f"{name}: above 0 on {above} of {len(curves)} seeds", fontsize=8)
+        ax.set_ylim(-0.03, 1.03)
+        ax.grid(alpha=0.3)
+    for ax in axes.flat[len(learned) :]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("training steps (thousands)", fontsize=8)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("satisfied, last 50 episodes", fontsize=8)
+    title = (
+        f"{res.env_id}: learning curve of every training seed "
+        f"({res.settings.timesteps:,} steps per seed)"
+    )
+    return _save(fig, title, path)
+
+
+__all__ = ["cost_plot", "curve_plot", "profile_plot", "seed_plot"]

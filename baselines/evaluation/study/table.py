@@ -22,7 +22,7 @@ from typing import Any
 from baselines.evaluation.budgets import Budget
 from baselines.evaluation.formatting import fmt_duration, fmt_pct
 from baselines.evaluation.rows import PolicyRow, SeedStats
-from baselines.evaluation.study.plots import cost_plot, profile_plot, seed_plot
+from baselines.evaluation.study.plots import cost_plot, curve_plot, profile_plot, seed_plot
 from baselines.evaluation.study.records import SAMPLING_SEEDED, sampling_of
 from baselines.evaluation.study.result import StudyResult, Throughput, study_result, throughput
 from baselines.evaluation.study.seed_statistics import Estimate, seed_estimates, settings_line
@@ -234,10 +234,11 @@ def study_markdown(
 def write_study_outputs(
     env_id: str, budget: Budget, root: Path, out: Path | None = None, **study: Any
 ) -> str:
-    """``table.md``, ``training_cost.png``, ``per_seed.png`` and ``performance_profile.png``
-    next to the records of ``env_id`` (when it has a folder of records), or in ``out/<env id>``
-    when given; returns the table's markdown. The records are read once; ``study`` goes to
-    :func:`study_result` (``eval_seed``, ``k_cycles``, ``env_kwargs``)."""
+    """``table.md``, ``training_cost.png``, ``learning_curves.png``, ``per_seed.png`` and
+    ``performance_profile.png`` next to the records of ``env_id`` (when it has a folder of
+    records), or in ``out/<env id>`` when given; returns the table's markdown. The records are
+    read once; ``study`` goes to :func:`study_result` (``eval_seed``, ``k_cycles``,
+    ``env_kwargs``)."""
     res = study_result(env_id, budget, root, **study)
     md = study_markdown(env_id, budget, root, res=res)
     folder = Path(root if out is None else out) / env_id
@@ -245,6 +246,7 @@ def write_study_outputs(
         folder.mkdir(parents=True, exist_ok=True)
         (folder / "table.md").write_text(md)
         cost_plot(res, folder / "training_cost.png")
+        curve_plot(res, folder / "learning_curves.png")
         seed_plot(res, folder / "per_seed.png")
         profile_plot(res, folder / "performance_profile.png")
     return md
