@@ -98,3 +98,27 @@ def get_budget(name: str, **overrides: Any) -> Budget:
             "seeds non-empty and the synthesis limit positive"
         )
     return b
+
+
+FLOOR_POLICIES: dict[str, tuple[str, ...]] = {
+    "ABoCD-PaperTiles-v0": (
+        "fullstate+shaping",
+        "mlp+shaping",
+        "framestack+shaping",
+        "belief+shaping",
+        "shielded+shaping",
+    ),
+}
+"""The study's rows on the floors that name their own (instead of :data:`FULL_POLICIES`). On
+``ABoCD-PaperTiles-v0`` the full-state sanity row was measured to learn only with the distance
+shaping (and the ``wide-8env`` setting, :mod:`baselines.evaluation.floor_hyper`), so every row
+there is shaped: the sanity row, two colour-only rows, the knowledge set and the shield."""
+
+
+def floor_budget(env_id: str, budget: Budget) -> Budget:
+    """``budget`` with the floor's own rows when it plans the full budget's rows and the floor
+    names its own (:data:`FLOOR_POLICIES`); else ``budget`` as it is."""
+    rows = FLOOR_POLICIES.get(env_id)
+    if rows is None or budget.policies != FULL_POLICIES:
+        return budget
+    return replace(budget, policies=rows)

@@ -13,13 +13,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from baselines.evaluation.budgets import Budget
+from baselines.evaluation.budgets import Budget, floor_budget
 from baselines.evaluation.study.plan import parse_shard
 from baselines.evaluation.study.run import SCRATCH, run_study
 from baselines.evaluation.study.table import write_study_outputs
 
-STUDY_ENVS = ("ABoCD-Tiles-v0", "ABoCD-NoisyPosition-v0")
-"""The environments of the recorded study."""
+STUDY_ENVS = ("ABoCD-Tiles-v0", "ABoCD-NoisyPosition-v0", "ABoCD-PaperTiles-v0")
+"""The environments of the recorded study: every registered floor of the robot (the point-mass
+id ``ABoCD-PointTiles-v0`` is a test system, not a study floor)."""
 
 
 @dataclass(frozen=True)
@@ -53,11 +54,12 @@ def run_campaign(c: Campaign, log: TextIO | None = None) -> CampaignOutcome:
     out = log or sys.stderr
     parse_shard(c.shard_spec)
     counts: dict[str, dict[str, int]] = {}
+    budgets = {env_id: floor_budget(env_id, c.budget) for env_id in c.envs}
     if not c.table_only:
         for env_id in c.envs:
             counts[env_id] = run_study(
                 env_id,
-                c.budget,
+                budgets[env_id],
                 c.root,
                 scratch=c.scratch,
                 workers=c.workers,
@@ -66,7 +68,7 @@ def run_campaign(c: Campaign, log: TextIO | None = None) -> CampaignOutcome:
                 log=out,
             )
             print(f"{env_id}: {counts[env_id]}", file=out)
-    table = "\n".join(write_study_outputs(env_id, c.budget, c.root) for env_id in c.envs)
+    table = "\n".join(write_study_outputs(e, budgets[e], c.root) for e in c.envs)
     return CampaignOutcome(table, sum(n["failed"] for n in counts.values()), counts)
 
 

@@ -1,5 +1,6 @@
-"""The PPO setting of each floor: the default everywhere but on the floors named in
-``FLOOR_SETTINGS``, where the study, the comparison and their digests all use the named one."""
+"""The PPO setting and the study rows of each floor: the defaults everywhere but on the floors
+named in ``FLOOR_SETTINGS`` and ``FLOOR_POLICIES``, where the study, the comparison and their
+digests all use the floor's own."""
 
 from __future__ import annotations
 
@@ -7,9 +8,10 @@ import pytest
 
 from baselines.agents.ppo import POLICIES, default_hyper, training_config, training_env_kwargs
 from baselines.common.digests import config_hash
-from baselines.evaluation.budgets import get_budget
+from baselines.evaluation.budgets import FLOOR_POLICIES, FULL_POLICIES, floor_budget, get_budget
 from baselines.evaluation.floor_hyper import FLOOR_SETTINGS, OWN_SETTING, floor_hyper
-from baselines.evaluation.study import Run, StudySettings, run_config
+from baselines.evaluation.study import Run, StudySettings, plan_runs, run_config
+from baselines.evaluation.study.campaign import STUDY_ENVS
 from baselines.evaluation.sweep.settings import hyper_of
 
 PAPER = "ABoCD-PaperTiles-v0"
@@ -47,3 +49,18 @@ def test_the_study_digest_hashes_the_floor_setting() -> None:
     wide = training_config(PAPER, "belief", 300_000, 2, tkw, floor_hyper(PAPER, "belief"))
     default = training_config(PAPER, "belief", 300_000, 2, tkw)
     assert run_config(run, s)["training"] == config_hash(wide) != config_hash(default)
+
+
+def test_the_study_plans_each_floor_with_its_own_rows() -> None:
+    full = get_budget("full")
+    assert set(STUDY_ENVS) == {"ABoCD-Tiles-v0", "ABoCD-NoisyPosition-v0", PAPER}
+    for env_id in STUDY_ENVS:
+        b = floor_budget(env_id, full)
+        assert b.policies == FLOOR_POLICIES.get(env_id, FULL_POLICIES)
+        assert (b.timesteps, b.seeds, b.episodes) == (full.timesteps, full.seeds, full.episodes)
+    paper = plan_runs(PAPER, floor_budget(PAPER, full))
+    # certified, random, 5 rows x 5 seeds, and random inside the shield (a shielded row)
+    assert len(paper) == 28 and paper[-1].kind == "shielded-random"
+    assert all(r.variant.endswith("+shaping") for r in paper if r.kind == "learned")
+    chosen = get_budget("full", policies=["mlp"])  # rows asked for are kept on every floor
+    assert floor_budget(PAPER, chosen) == chosen
