@@ -131,3 +131,25 @@ def test_compare_rows_adjusts_over_the_family() -> None:
     line = next(x for x in comparisons_markdown(comps).splitlines() if x.startswith("| ppo-mlp"))
     assert line.endswith(f"| {2 / 252:.3g} | {3 * 2 / 252:.3g} |")
     assert "adjusted over the 3 tests" in comparisons_markdown(comps)
+
+
+def test_a_floor_whose_rows_are_all_shaped_pairs_them_with_each_other() -> None:
+    """PaperTiles' study has only shaped rows: each meets the shaped full-state row, and the
+    shield and the knowledge set meet the shaped memoryless row."""
+    shaped = {
+        "ppo_fullstate+shaping": _row([1.0, 1.0, 1.0, 0.0, 0.0]),
+        "ppo_mlp+shaping": _row([0.0] * 5),
+        "ppo_belief+shaping": _row([1.0, 0.99, 0.87, 1.0, 1.0]),
+        "ppo_shielded+shaping": _row([1.0] * 5),
+    }
+    comps = {(c.row, c.reference): c for c in compare_rows(_result(**shaped))}
+    assert set(comps) == {
+        ("ppo-mlp+shaping", "ppo-fullstate+shaping"),
+        ("ppo-belief+shaping", "ppo-fullstate+shaping"),
+        ("ppo-shielded+shaping", "ppo-fullstate+shaping"),
+        ("ppo-shielded+shaping", "ppo-mlp+shaping"),
+        ("ppo-belief+shaping", "ppo-mlp+shaping"),
+    }
+    belief = comps["ppo-belief+shaping", "ppo-mlp+shaping"]
+    assert (belief.learned, belief.reference_learned) == (4, 0)
+    assert belief.p_value == pytest.approx(fisher_p(4, 5, 0, 5))

@@ -105,6 +105,14 @@ def holm(p_values: Sequence[float]) -> list[float]:
     return adjusted
 
 
+STRUCTURAL_PAIRS = (
+    ("ppo-shielded", "ppo-mlp"),  # what the shield adds
+    ("ppo-belief", "ppo-mlp"),  # what the knowledge set adds
+    ("ppo-shielded-mlp", "ppo-shielded"),  # what the history adds
+)
+"""The seed-level comparisons besides each row against the full-state row: (row, reference)."""
+
+
 def compare_rows(
     result: Rows,
     pairs: Sequence[tuple[str, str]] | None = None,
@@ -118,24 +126,25 @@ def compare_rows(
     shaped full-state row where there is one), and the shielded row against the plain
     colour-only mlp row (what the shield adds) and the shielded row without its history against
     the shielded row (what the history adds), and the belief row against the mlp row (what the
-    knowledge set adds). A pair is left out while either row has no
-    finished seed. ``p_holm`` is Holm-adjusted over the comparisons returned (one family).
+    knowledge set adds) (:data:`STRUCTURAL_PAIRS`, between the shaped rows as well on a floor
+    whose rows are shaped). A pair is left out while either row has no finished seed.
+    ``p_holm`` is Holm-adjusted over the comparisons returned (one family).
     """
     rows = result.policies
     if pairs is None:
         pairs = []
         shaped_ref = REFERENCE + SHAPED
         for n, r in rows.items():
-            if r.kind != "learned" or n.startswith(REFERENCE) or REFERENCE not in rows:
+            if r.kind != "learned" or n.startswith(REFERENCE):
                 continue
             shaped = split_variant(n.removeprefix("ppo-"))[1]
-            pairs.append((n, shaped_ref if shaped and shaped_ref in rows else REFERENCE))
-        if "ppo-shielded" in rows and "ppo-mlp" in rows:
-            pairs.append(("ppo-shielded", "ppo-mlp"))
-        if "ppo-belief" in rows and "ppo-mlp" in rows:
-            pairs.append(("ppo-belief", "ppo-mlp"))  # what the knowledge set adds
-        if "ppo-shielded-mlp" in rows and "ppo-shielded" in rows:
-            pairs.append(("ppo-shielded-mlp", "ppo-shielded"))  # what the history adds
+            ref = shaped_ref if shaped and shaped_ref in rows else REFERENCE
+            if ref in rows:
+                pairs.append((n, ref))
+        for suffix in ("", SHAPED):  # a floor whose rows are all shaped pairs the shaped ones
+            for row, ref in STRUCTURAL_PAIRS:
+                if row + suffix in rows and ref + suffix in rows:
+                    pairs.append((row + suffix, ref + suffix))
     out = []
     for name, ref in pairs:
         if name not in rows or ref not in rows:
@@ -187,6 +196,7 @@ __all__ = [
     "LEARNED_AT",
     "REFERENCE",
     "Rows",
+    "STRUCTURAL_PAIRS",
     "SeedComparison",
     "compare_rows",
     "comparisons_markdown",
