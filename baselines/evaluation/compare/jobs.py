@@ -8,9 +8,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from baselines.agents.ppo import TrainingSummary, load_learned, train_ppo
+from baselines.agents.ppo import Hyper, TrainingSummary, load_learned, train_ppo
 from baselines.evaluation.eval_cache import EvalSpec, Evaluation, cached_eval
-from baselines.evaluation.floor_hyper import floor_hyper
 from baselines.evaluation.harness import Policy
 
 
@@ -29,6 +28,7 @@ class TrainJob:
     progress: bool
     k_cycles: int
     use_cache: bool
+    hyper: Hyper  # the floor's setting (:func:`baselines.evaluation.floor_hyper.floor_hyper`)
 
 
 @dataclass(frozen=True)
@@ -63,7 +63,7 @@ def train_job(job: TrainJob, queue: Any = None) -> Trained:
             job.seed,
             job.out_dir,
             env_kwargs=job.env_kwargs,
-            hyper=floor_hyper(job.env_id, job.policy, job.timesteps),
+            hyper=job.hyper,
             progress=job.progress and queue is None,
             k_cycles=job.k_cycles,
             use_cache=job.use_cache,

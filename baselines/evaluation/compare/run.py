@@ -200,6 +200,7 @@ def _train_jobs(config: CompareConfig) -> list[TrainJob]:
             progress=config.progress,
             k_cycles=config.k_cycles,
             use_cache=config.use_cache,
+            hyper=floor_hyper(config.env_id, split_variant(v)[0], b.timesteps),
         )
         for v in b.policies
         for seed in b.seeds
@@ -219,9 +220,8 @@ def _train(
     trained: dict[str, Trained] = {}
     todo = []
     for j in jobs:
-        hyper = floor_hyper(j.env_id, j.policy, j.timesteps)
         cfg = training_config(
-            j.env_id, j.policy, j.timesteps, j.seed, j.env_kwargs, hyper, k_cycles=j.k_cycles
+            j.env_id, j.policy, j.timesteps, j.seed, j.env_kwargs, j.hyper, k_cycles=j.k_cycles
         )
         hit = cached_run(j.out_dir, cfg) if config.use_cache else None
         if hit is None:
