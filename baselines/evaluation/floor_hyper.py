@@ -11,7 +11,7 @@ swept.
 
 from __future__ import annotations
 
-from baselines.agents.ppo import Hyper, default_hyper, fit_rollout
+from baselines.agents.ppo import Hyper, check_policy, default_hyper, fit_rollout
 
 FLOOR_SETTINGS: dict[str, str] = {"ABoCD-PaperTiles-v0": "wide-8env"}
 """The floors whose learned rows use a named sweep setting instead of the default."""
@@ -28,7 +28,7 @@ def floor_hyper(env_id: str, policy: str, timesteps: int | None = None) -> Hyper
     # the sweep package imports the study, which imports this module: import its settings late
     from baselines.evaluation.sweep.settings import hyper_of
 
-    default_hyper(policy)  # ValueError naming an unknown policy
+    check_policy(policy)
     return fit_rollout(hyper_of(setting), timesteps)
 
 
