@@ -68,3 +68,72 @@ def test_probe_splits_a_certified_run_into_task_and_shaping_reward() -> None:
     half = probe_shaping(TILES, ctrl, episodes=2, shaping=0.5)  # the term is linear in k
     assert half.shaping_return == pytest.approx(res.shaping_return / 2, rel=1e-6)
     assert res.to_dict()["reward_on_accepting_step"]["unshaped"] == 1.0
+
+
+def _discounted_shaping(env_kwargs: dict, gamma: float, steps: int = 120) -> tuple[float, float]:
+    """The shaping terms of a circling run (always the left arc) discounted at ``gamma``, and
+    ``gamma**T phi(s_T) - phi(s_0)``, what they telescope to when the shaping's discount is the
+    learner's."""
+    plain = gym.make(TILES, **{k: v for k, v in env_kwargs.items() if k != "distance_shaping"})
+    shaped = gym.make(TILES, **env_kwargs)
+    plain.reset(seed=5)
+    shaped.reset(seed=5)
+    u = shaped.unwrapped
+    phi0 = phi = u.distance_field.potential(u.state, u.automaton_state)
+    total, t = 0.0, 0
+    for t in range(steps):
+        _, r0, term, trunc, _ = plain.step(1)
+        _, r1, _, _, _ = shaped.step(1)
+        total += gamma**t * (r1 - r0)
+        phi = 0.0 if term else u.distance_field.potential(u.state, u.automaton_state)
+        if term or trunc:
+            break
+    return total, gamma ** (t + 1) * phi - phi0
+
+
+def test_shaped_training_envs_discount_the_shaping_as_the_learner_does() -> None:
+    """Ng et al.'s shaping leaves the optimal policies alone only at the learner's discount.
+    ``training_env_kwargs`` gives a shaped environment the learner's gamma, so the discounted
+    shaping of a run telescopes; at the environments' default (0.99) under a 0.995 learner it
+    does not, and circling costs ``(0.99 - 0.995) * phi`` a step, a pull away from the goal."""
+    from baselines.agents.ppo import ENV_SHAPING_GAMMA, training_env_kwargs
+
+    learner = 0.995
+    kw = training_env_kwargs("mlp+shaping", None, learner)
+    assert kw == {"distance_shaping": 1.0, "shaping_gamma": learner}
+    assert gym.make(TILES, **kw).unwrapped.task.gamma == learner
+    total, telescoped = _discounted_shaping(kw, learner)
+    assert total == pytest.approx(telescoped, abs=1e-9)
+    mismatched, telescoped = _discounted_shaping({"distance_shaping": 1.0}, learner)
+    assert mismatched < telescoped - 1e-3  # the per-step drain of the wrong discount
+    # the default discount adds nothing: the records hashed on these keyword arguments keep
+    # their digests; an unshaped run and an explicit choice are left alone
+    assert training_env_kwargs("mlp+shaping", None, ENV_SHAPING_GAMMA) == {"distance_shaping": 1.0}
+    assert training_env_kwargs("mlp", None, learner) == {}
+    explicit = {"distance_shaping": 2.0, "shaping_gamma": 0.9}
+    assert training_env_kwargs("mlp", explicit, learner) == explicit
+
+
+def test_train_ppo_discounts_the_shaping_as_its_learner(tmp_path) -> None:
+    """Whoever calls ``train_ppo`` (the CLI, a script), a shaped run is discounted at the
+    learner's gamma and records it; a discount named against the learner's is warned about."""
+    import dataclasses
+    import json
+
+    import torch
+
+    from baselines.agents.ppo import default_hyper, train_ppo
+
+    torch.set_num_threads(1)
+    hyper = dataclasses.replace(default_hyper("mlp", 64), gamma=0.995)
+    res = train_ppo(
+        "ABoCD-PointTiles-v0", "mlp", 64, 0, tmp_path / "a", {"distance_shaping": 1.0},
+        progress=False, hyper=hyper,
+    )  # fmt: skip
+    config = json.loads((res.out_dir / "config.json").read_text())
+    assert config["env_kwargs"] == {"distance_shaping": 1.0, "shaping_gamma": 0.995}
+    with pytest.warns(UserWarning, match="differs from the learner's gamma"):
+        train_ppo(
+            "ABoCD-PointTiles-v0", "mlp", 64, 0, tmp_path / "b",
+            {"distance_shaping": 1.0, "shaping_gamma": 0.99}, progress=False, hyper=hyper,
+        )  # fmt: skip

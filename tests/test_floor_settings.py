@@ -45,10 +45,16 @@ def test_paper_tiles_rows_share_one_setting() -> None:
 def test_the_study_digest_hashes_the_floor_setting() -> None:
     s = StudySettings.of(get_budget("full"))
     run = Run(PAPER, "learned", "belief+shaping", 2)
-    tkw = training_env_kwargs("belief+shaping", {})
-    wide = training_config(PAPER, "belief", 300_000, 2, tkw, floor_hyper(PAPER, "belief"))
+    hyper = floor_hyper(PAPER, "belief")
+    tkw = training_env_kwargs("belief+shaping", {}, hyper.gamma)
+    assert tkw["shaping_gamma"] == hyper.gamma == 0.995  # the shaping discounts as PPO does
+    wide = training_config(PAPER, "belief", 300_000, 2, tkw, hyper)
     default = training_config(PAPER, "belief", 300_000, 2, tkw)
     assert run_config(run, s)["training"] == config_hash(wide) != config_hash(default)
+    mismatched = training_env_kwargs("belief+shaping", {})
+    assert config_hash(training_config(PAPER, "belief", 300_000, 2, mismatched, hyper)) != (
+        config_hash(wide)
+    )
 
 
 def test_the_study_plans_each_floor_with_its_own_rows() -> None:
@@ -64,3 +70,22 @@ def test_the_study_plans_each_floor_with_its_own_rows() -> None:
     assert all(r.variant.endswith("+shaping") for r in paper if r.kind == "learned")
     chosen = get_budget("full", policies=["mlp"])  # rows asked for are kept on every floor
     assert floor_budget(PAPER, chosen) == chosen
+
+
+def test_train_ppo_command_trains_with_the_floor_setting(tmp_path) -> None:
+    """``abocd train-ppo`` on a floor with its own setting trains as the study does there."""
+    import json
+
+    import torch
+
+    from abocd.cli import main
+
+    torch.set_num_threads(1)
+    out = tmp_path / "run"
+    argv = ["train-ppo", PAPER, "--policy", "mlp", "--timesteps", "64", "--out", str(out),
+            "--env-kwargs", '{"distance_shaping": 1.0}', "--quiet"]  # fmt: skip
+    assert main(argv) == 0
+    config = json.loads((out / "config.json").read_text())
+    wide = floor_hyper(PAPER, "mlp", 64)
+    assert config["hyper"] == wide.to_dict() and config["hyper"]["n_envs"] == 8
+    assert config["env_kwargs"] == {"distance_shaping": 1.0, "shaping_gamma": wide.gamma}

@@ -112,6 +112,7 @@ def test_sweep_trains_the_lagrangian_variant_in_the_cost_mode(tmp_path: Path) ->
     (run,) = run_sweep(config)["runs"].values()
     assert run["env_kwargs"] == {
         "distance_shaping": 0.5,
+        "shaping_gamma": 0.995,  # wide-8env's gamma: the shaping discounts as PPO does
         "terminate_on_violation": False,
         "violation_penalty": 0.0,
     }

@@ -29,7 +29,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "without the history); 'belief' is PPO on the knowledge set tracked from the "
             "colours; 'lagrangian' is PPO-Lagrangian on the colour history, trained in the cost "
             "mode (terminate_on_violation=False, violation_penalty=0 are added). Use "
-            "--env-kwargs '{\"distance_shaping\": 1.0}' for potential-based distance shaping. "
+            "--env-kwargs '{\"distance_shaping\": 1.0}' for potential-based distance shaping "
+            "(discounted at PPO's gamma). The hyperparameters are the study's for the floor "
+            "(wide-8env on ABoCD-PaperTiles-v0, the project's default elsewhere). "
             "A finished run with the same configuration in --out is reused."
         ),
     )
@@ -49,15 +51,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def handler(args: argparse.Namespace) -> int:
     from baselines.agents.ppo import train_ppo, training_env_kwargs
+    from baselines.evaluation.floor_hyper import floor_hyper
 
     try:
+        hyper = floor_hyper(args.env_id, args.policy, args.timesteps)
+        env_kwargs = training_env_kwargs(
+            args.policy, parse_env_kwargs(args.env_kwargs), hyper.gamma
+        )
         result = train_ppo(
             args.env_id,
             args.policy,
             args.timesteps,
             args.seed,
             args.out,
-            env_kwargs=training_env_kwargs(args.policy, parse_env_kwargs(args.env_kwargs)),
+            env_kwargs=env_kwargs,
+            hyper=hyper,
             progress=not args.quiet,
             k_cycles=args.k_cycles,
             use_cache=not args.no_cache,

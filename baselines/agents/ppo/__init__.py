@@ -66,6 +66,7 @@ from baselines.agents.ppo.training_log import (
 )
 from baselines.agents.ppo.variants import (
     DISTANCE_SHAPING,
+    ENV_SHAPING_GAMMA,
     FAIR_POLICIES,
     MASKED,
     POLICIES,
@@ -79,6 +80,7 @@ from baselines.agents.ppo.variants import (
 
 __all__ = [
     "DISTANCE_SHAPING",
+    "ENV_SHAPING_GAMMA",
     "FAIR_POLICIES",
     "LOG_FIELDS",
     "MASKED",

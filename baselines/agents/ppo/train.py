@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -15,7 +16,7 @@ from baselines.agents.ppo.hyper import Hyper, default_hyper
 from baselines.agents.ppo.lagrangian import LagrangianSettings, Multiplier
 from baselines.agents.ppo.observations import env_wrapper
 from baselines.agents.ppo.training_log import TrainingSummary
-from baselines.agents.ppo.variants import check_policy
+from baselines.agents.ppo.variants import check_policy, shaping_discounted_at
 
 
 def train_ppo(
@@ -55,6 +56,7 @@ def train_ppo(
     from baselines.agents.ppo.callbacks import TrainingLogCallback, checkpoints
 
     hyper = hyper or default_hyper(policy, timesteps)
+    env_kwargs = _shaping_at_learner_discount(env_kwargs, hyper.gamma)
     if policy == "lagrangian":
         lagrangian = lagrangian or LagrangianSettings()
     config = training_config(
@@ -112,3 +114,22 @@ def train_ppo(
     venv.close()
     summary = TrainingSummary.of(log.episodes, model.num_timesteps, wall)
     return write_run(out, config, summary)
+
+
+def _shaping_at_learner_discount(
+    env_kwargs: dict[str, Any] | None, gamma: float
+) -> dict[str, Any] | None:
+    """``env_kwargs`` with the shaping discounted at the learner's ``gamma`` (it is hashed into
+    the run's configuration); a warning where they name another discount for a shaping."""
+    if not env_kwargs:
+        return env_kwargs
+    named = env_kwargs.get("shaping_gamma")
+    shaped = env_kwargs.get("distance_shaping") or env_kwargs.get("shaping")
+    if shaped and named is not None and named != gamma:
+        warnings.warn(
+            f"shaping_gamma={named} differs from the learner's gamma={gamma}: the shaping is "
+            "then not potential-based for this learner (it pays (shaping_gamma - gamma) * phi "
+            "every step) and can change which policies are optimal",
+            stacklevel=3,
+        )
+    return shaping_discounted_at(env_kwargs, gamma)

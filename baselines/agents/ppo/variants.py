@@ -37,6 +37,8 @@ SHAPED = "+shaping"
 """Suffix of a comparison variant trained with distance shaping (e.g. ``mlp+shaping``)."""
 DISTANCE_SHAPING = 1.0
 """The ``distance_shaping`` coefficient of the shaped variants' training environment."""
+ENV_SHAPING_GAMMA = 0.99
+"""The environments' default ``shaping_gamma``: the discount of their potential-based shaping."""
 
 
 def check_policy(policy: str) -> None:
@@ -54,13 +56,33 @@ def split_variant(variant: str) -> tuple[str, bool]:
     return policy, shaped
 
 
-def training_env_kwargs(variant: str, env_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+def training_env_kwargs(
+    variant: str, env_kwargs: dict[str, Any] | None, gamma: float = ENV_SHAPING_GAMMA
+) -> dict[str, Any]:
     """The training environment's keyword arguments of ``variant`` (shaping added if shaped);
-    evaluation always uses ``env_kwargs`` as given."""
+    evaluation always uses ``env_kwargs`` as given.
+
+    ``gamma`` is the learner's discount. Potential-based shaping leaves the optimal policies
+    unchanged only when its discount is the learner's (Ng, Harada and Russell 1999): with a
+    smaller one, each step pays ``(shaping_gamma - gamma) * phi``, a penalty for standing near
+    the goal. So a shaped environment gets ``shaping_gamma = gamma`` unless ``env_kwargs`` names
+    one; it is added only where it differs from the environments' default, so the keyword
+    arguments (and the records hashed on them) of learners with the default discount stay as
+    they were."""
     policy, shaped = split_variant(variant)
     out = dict(env_kwargs or {})
     if policy == "lagrangian":
         out.update(COST_MODE)
     if shaped:
         out.setdefault("distance_shaping", DISTANCE_SHAPING)
-    return out
+    return shaping_discounted_at(out, gamma)
+
+
+def shaping_discounted_at(env_kwargs: dict[str, Any], gamma: float) -> dict[str, Any]:
+    """``env_kwargs`` with ``shaping_gamma = gamma`` when they turn a shaping on, name no
+    ``shaping_gamma`` and ``gamma`` is not the environments' default (see
+    :func:`training_env_kwargs`); else ``env_kwargs`` unchanged."""
+    shaped = env_kwargs.get("distance_shaping") or env_kwargs.get("shaping")
+    if not shaped or gamma == ENV_SHAPING_GAMMA or "shaping_gamma" in env_kwargs:
+        return env_kwargs
+    return {**env_kwargs, "shaping_gamma": gamma}

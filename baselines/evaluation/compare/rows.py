@@ -71,7 +71,7 @@ def learned_row(
     row.stochastic = SeedStats.of([evals[k + "-stochastic"].evaluation.summary for k in keys])
     row.shaped = shaped
     row.hyper = (runs[0].config or {})["hyper"]
-    row.training_env_kwargs = training_env_kwargs(variant, config.env_kwargs)
+    row.training_env_kwargs = training_env_kwargs(variant, config.env_kwargs, row.hyper["gamma"])
     summaries = [r.summary for r in runs if r.summary is not None]
     row.training = TrainingTotals(
         timesteps_per_seed=budget.timesteps,

@@ -187,6 +187,7 @@ def _report_certified(cert: Certified | None, console: Any) -> None:
 
 def _train_jobs(config: CompareConfig) -> list[TrainJob]:
     b = config.budget
+    hyper = {v: floor_hyper(config.env_id, split_variant(v)[0], b.timesteps) for v in b.policies}
     return [
         TrainJob(
             key=train_key(v, seed),
@@ -196,11 +197,11 @@ def _train_jobs(config: CompareConfig) -> list[TrainJob]:
             timesteps=b.timesteps,
             seed=seed,
             out_dir=str(config.out / "ppo" / v / f"seed{seed}"),
-            env_kwargs=train_kwargs(v, config.env_kwargs),
+            env_kwargs=train_kwargs(v, config.env_kwargs, hyper[v].gamma),
             progress=config.progress,
             k_cycles=config.k_cycles,
             use_cache=config.use_cache,
-            hyper=floor_hyper(config.env_id, split_variant(v)[0], b.timesteps),
+            hyper=hyper[v],
         )
         for v in b.policies
         for seed in b.seeds

@@ -42,8 +42,8 @@ def run_config(run: Run, s: StudySettings) -> dict[str, Any]:
     if run.kind == "learned":
         assert run.variant is not None and run.seed is not None
         policy, _ = split_variant(run.variant)
-        tkw = training_env_kwargs(run.variant, s.kwargs)
         hyper = floor_hyper(run.env_id, policy, s.budget.timesteps)
+        tkw = training_env_kwargs(run.variant, s.kwargs, hyper.gamma)
         tc = training_config(
             run.env_id, policy, s.budget.timesteps, run.seed, tkw, hyper, k_cycles=s.k_cycles
         )

@@ -164,9 +164,9 @@ def _learned(
     from synthesis.shield import ShieldError
 
     policy, shaped = split_variant(run.variant)
-    tkw = training_env_kwargs(run.variant, s.kwargs)
-    out = base / "ppo" / run.variant / f"seed{run.seed}"
     hyper = floor_hyper(run.env_id, policy, s.budget.timesteps)
+    tkw = training_env_kwargs(run.variant, s.kwargs, hyper.gamma)
+    out = base / "ppo" / run.variant / f"seed{run.seed}"
     doc.update(
         privileged=policy in PRIVILEGED,
         shaped=shaped,

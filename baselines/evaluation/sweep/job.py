@@ -52,7 +52,7 @@ def sweep_run(job: SweepJob) -> dict[str, Any]:
     hyper = hyper_of(job.setting)
     # the shaping coefficient, and the cost mode for the Lagrangian variant (as the study trains it)
     shaping = {"distance_shaping": job.shaping} if job.shaping else {}
-    env_kwargs = training_env_kwargs(job.policy, shaping) or None
+    env_kwargs = training_env_kwargs(job.policy, shaping, hyper.gamma) or None
     t0 = time.perf_counter()
     tr = train_ppo(
         job.env_id,
