@@ -5,6 +5,9 @@ apart. With the project's setting (``sb3-default-4env-ent0.03``) the shaped full
 row learned there on 1 of 3 seeds; with ``wide-8env`` on 3 of 3 (``docs/ppo_sweep_issue25.json``,
 300,000 steps). Every PPO and MaskablePPO row of that floor (colour-only, belief, shielded,
 full state) gets the same setting, so the rows are compared at one budget and one setting.
+Its gamma is 0.995, so the rows' distance shaping is discounted at 0.995 too
+(:func:`baselines.agents.ppo.training_env_kwargs`); at the environments' 0.99, full-state
+seeds 3 and 4 never completed a cycle, and discounted at 0.995 both learned.
 RecurrentPPO keeps its own setting (:func:`baselines.agents.ppo.default_hyper`): it was never
 swept.
 """
