@@ -65,8 +65,8 @@ def test_the_study_plans_each_floor_with_its_own_rows() -> None:
         assert b.policies == FLOOR_POLICIES.get(env_id, FULL_POLICIES)
         assert (b.timesteps, b.seeds, b.episodes) == (full.timesteps, full.seeds, full.episodes)
     paper = plan_runs(PAPER, floor_budget(PAPER, full))
-    # certified, random, 5 rows x 5 seeds, and random inside the shield (a shielded row)
-    assert len(paper) == 28 and paper[-1].kind == "shielded-random"
+    # certified, random, 6 rows x 5 seeds, and random inside the shield (a shielded row)
+    assert len(paper) == 33 and paper[-1].kind == "shielded-random"
     assert all(r.variant.endswith("+shaping") for r in paper if r.kind == "learned")
     chosen = get_budget("full", policies=["mlp"])  # rows asked for are kept on every floor
     assert floor_budget(PAPER, chosen) == chosen

@@ -105,6 +105,7 @@ FLOOR_POLICIES: dict[str, tuple[str, ...]] = {
         "fullstate+shaping",
         "mlp+shaping",
         "framestack+shaping",
+        "lstm+shaping",
         "belief+shaping",
         "shielded+shaping",
     ),
@@ -112,7 +113,8 @@ FLOOR_POLICIES: dict[str, tuple[str, ...]] = {
 """The study's rows on the floors that name their own (instead of :data:`FULL_POLICIES`). On
 ``ABoCD-PaperTiles-v0`` the full-state sanity row was measured to learn only with the distance
 shaping (and the ``wide-8env`` setting, :mod:`baselines.evaluation.floor_hyper`), so every row
-there is shaped: the sanity row, two colour-only rows, the knowledge set and the shield."""
+there is shaped: the sanity row, the three colour-only rows, the knowledge set and the
+shield."""
 
 
 def floor_budget(env_id: str, budget: Budget) -> Budget:
