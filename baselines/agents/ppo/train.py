@@ -16,7 +16,7 @@ from baselines.agents.ppo.hyper import Hyper, default_hyper
 from baselines.agents.ppo.lagrangian import LagrangianSettings, Multiplier
 from baselines.agents.ppo.observations import env_wrapper
 from baselines.agents.ppo.training_log import TrainingSummary
-from baselines.agents.ppo.variants import check_policy, shaping_discounted_at
+from baselines.agents.ppo.variants import check_policy, shaping_discounted_at, turns_shaping_on
 
 
 def train_ppo(
@@ -124,8 +124,7 @@ def _shaping_at_learner_discount(
     if not env_kwargs:
         return env_kwargs
     named = env_kwargs.get("shaping_gamma")
-    shaped = env_kwargs.get("distance_shaping") or env_kwargs.get("shaping")
-    if shaped and named is not None and named != gamma:
+    if turns_shaping_on(env_kwargs) and named is not None and named != gamma:
         warnings.warn(
             f"shaping_gamma={named} differs from the learner's gamma={gamma}: the shaping is "
             "then not potential-based for this learner (it pays (shaping_gamma - gamma) * phi "

@@ -78,11 +78,20 @@ def training_env_kwargs(
     return shaping_discounted_at(out, gamma)
 
 
+def turns_shaping_on(env_kwargs: dict[str, Any]) -> bool:
+    """Whether ``env_kwargs`` turn on a shaping that ``shaping_gamma`` discounts (distance or
+    automaton-distance shaping)."""
+    return bool(env_kwargs.get("distance_shaping") or env_kwargs.get("shaping"))
+
+
 def shaping_discounted_at(env_kwargs: dict[str, Any], gamma: float) -> dict[str, Any]:
     """``env_kwargs`` with ``shaping_gamma = gamma`` when they turn a shaping on, name no
     ``shaping_gamma`` and ``gamma`` is not the environments' default (see
     :func:`training_env_kwargs`); else ``env_kwargs`` unchanged."""
-    shaped = env_kwargs.get("distance_shaping") or env_kwargs.get("shaping")
-    if not shaped or gamma == ENV_SHAPING_GAMMA or "shaping_gamma" in env_kwargs:
+    if (
+        not turns_shaping_on(env_kwargs)
+        or gamma == ENV_SHAPING_GAMMA
+        or "shaping_gamma" in env_kwargs
+    ):
         return env_kwargs
     return {**env_kwargs, "shaping_gamma": gamma}
