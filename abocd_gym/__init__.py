@@ -28,6 +28,16 @@ ENV_IDS: dict[str, tuple[str, dict[str, object]]] = {
         "regions off the grid (49% ambiguous cells), tile colour only (Discrete)",
         {"layout": "paper4x4", "sensor": "tiles"},
     ),
+    "ABoCD-HeadingHold-v0": (
+        "the Tiles unicycle with a disturbed continuous heading (|w3| <= 0.05 rad/s), held on "
+        "the quarter-turn lattice by an inner compass loop (error <= 2 deg), tile colour only",
+        {
+            "layout": "tiles4x4",
+            "sensor": "tiles",
+            "disturbance": [0.01, 0.01, 0.05],
+            "heading_hold": {"gain": 2.0, "compass_error": 0.035},
+        },
+    ),
     "ABoCD-PointTiles-v0": (
         "small variant: point robot on 6x6 half-metre tiles, tile colour only (fast synthesis)",
         {"layout": "point3x3", "sensor": "tiles"},

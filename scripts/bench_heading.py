@@ -24,6 +24,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -56,6 +57,26 @@ TRIES: dict[str, tuple] = {
     # steer against the abstract heading drift of one cell per step
     "m3-pi16-d0.01-turn4-compass32": ("mosaic3x3", PI / 16, 0.01, 32, -PI / 32, PI / 4),
     "m3-pi16-d0.01-turn8-compass32": ("mosaic3x3", PI / 16, 0.01, 32, -PI / 32, PI / 8),
+    # inputs that correct the heading by 1 (and 2) heading cells per step, forward and in
+    # place, next to the quarter turns (issue 24, item 4): the first route
+    "m3-pi16-d0.01-compass32-corr1": ("mosaic3x3", PI / 16, 0.01, 32, -PI / 32, PI / 2, (1,)),
+    "m3-pi16-d0.01-compass32-corr12": ("mosaic3x3", PI / 16, 0.01, 32, -PI / 32, PI / 2, (1, 2)),
+    "m3-pi16-d0-compass32-corr1": ("mosaic3x3", PI / 16, 0.0, 32, -PI / 32, PI / 2, (1,)),
+    # the reference heading on the lattice at pi/16, undisturbed: what re-gridding costs
+    "m3-lattice-pi16": ("mosaic3x3", PI / 16, 0.0, 0, 0.0, PI / 2, (), True),
+    # the disturbed heading held by an inner compass loop (ABoCD-HeadingHold-v0): the
+    # heading-sensor route, with the compass inside the robot
+    "held": (
+        "tiles4x4",
+        PI / 2,
+        0.05,
+        0,
+        0.0,
+        PI / 2,
+        (),
+        True,
+        {"gain": 2.0, "compass_error": 0.035},
+    ),
 }
 
 
@@ -131,13 +152,30 @@ def one(name: str, timeout: float, max_memory: int) -> dict[str, Any]:
     from synthesis.abstraction.problem_abstraction import abstract_problem, problem_grid
     from synthesis.limits import run_limited
 
-    layout, eta_t, d3, sectors, offset, *turn = TRIES[name]
+    layout, eta_t, d3, sectors, offset, *more = TRIES[name]
+    # optional: turn rate, heading corrections (cells per step), heading lattice, heading hold
+    turn, corrections, lattice, hold = list(more) + [PI / 2, (), False, None][len(more) :]
     kw: dict[str, Any] = {"layout": loads(mosaic3x3()) if layout == "mosaic3x3" else layout}
     if eta_t != PI / 2 or d3:
-        kw.update(heading_lattice=False, eta=[0.125, 0.125, eta_t], disturbance=[0.01, 0.01, d3])
-    if turn:
-        kw["turn_rate"] = turn[0]
+        kw.update(heading_lattice=lattice, eta=[0.125, 0.125, eta_t], disturbance=[0.01, 0.01, d3])
+    if hold:
+        kw["heading_hold"] = hold
+    kw["turn_rate"] = turn
     problem = gym.make("ABoCD-Tiles-v0", **kw).unwrapped.control_problem
+    if corrections:  # forward and in place, turning k heading cells per step
+        v, extra = problem.inputs[0][0], []
+        for k in corrections:
+            for sign in (1, -1):
+                rate = sign * k * eta_t / problem.tau
+                extra += [
+                    ((v, rate), f"forward_nudge{sign * k:+d}"),
+                    ((0.0, rate), f"nudge{sign * k:+d}"),
+                ]
+        problem = replace(
+            problem,
+            inputs=problem.inputs + tuple(u for u, _ in extra),
+            input_names=problem.input_names + tuple(n for _, n in extra),
+        )
     t0 = time.perf_counter()
     system = abstract_problem(problem)
     if sectors:
@@ -150,6 +188,9 @@ def one(name: str, timeout: float, max_memory: int) -> dict[str, Any]:
         "heading_disturbance": d3,
         "compass_sectors": sectors,
         "turn_rate": round(problem.inputs[1][1], 6),
+        "corrections": list(corrections),
+        "heading_hold": hold,
+        "inputs": len(problem.inputs),
         "cells": int(system.n_states),
         "transitions": int(system.n_transitions),
         "successors_mean": round(float(sizes[sizes > 0].mean()), 2),

@@ -23,6 +23,7 @@ from synthesis.problem import Box, ControlProblem, NoisyPositionSensor, TileSens
 IDS = sorted(abocd_gym.ENV_IDS)
 INFO_KEYS = {
     "automaton_state",
+    "heading_offset",
     "true_props",
     "violation",
     "cost",

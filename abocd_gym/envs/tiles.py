@@ -14,6 +14,7 @@ from abocd_gym.arguments import finite, per_dim
 from abocd_gym.cost_mode import bump_and_turn, monitor_after_bump
 from abocd_gym.distance import distance_field
 from abocd_gym.dynamics import Dynamics, make_dynamics, simulate, wrap_angle
+from abocd_gym.heading_hold import HeadingHold, hold_disturbance
 from abocd_gym.layout import Layout, load
 from abocd_gym.rendering import Renderer, ansi_background, ansi_map
 from abocd_gym.sensors import TileLookup, measure_position
@@ -185,8 +186,9 @@ class TilesEnv(gym.Env):
     episode's cost so far), ``accepting`` (this step took
     an accepting transition), ``accepting_visits`` (so far), ``violations`` (so far),
     ``tile_colour`` (name of the colour under the robot), ``state`` (the true continuous state,
-    for analysis only) and ``is_success`` (no violation and at least ``success_visits``
-    accepting visits; read at episode end by stable-baselines3).
+    for analysis only; with ``heading_hold`` its heading is the lattice one), ``heading_offset``
+    (the physical heading minus it) and ``is_success`` (no violation and at least
+    ``success_visits`` accepting visits; read at episode end by stable-baselines3).
 
     ## Arguments
 
@@ -196,7 +198,7 @@ class TilesEnv(gym.Env):
              tau=None, speed=None, turn_rate=None, eta=None, episode_length=None,
              heading_lattice=None, terminate_on_violation=True, accept_reward=1.0,
              violation_penalty=-1.0, shaping=0.0, shaping_gamma=0.99, distance_shaping=0.0,
-             success_visits=2, cost_limit=None, render_mode=None)
+             success_visits=2, cost_limit=None, heading_hold=None, render_mode=None)
     ```
 
     ``layout``: a TOML file path, a built-in layout name or a :class:`Layout`. ``None`` for any
@@ -204,7 +206,9 @@ class TilesEnv(gym.Env):
     is the default abstraction resolution per state dimension (exposed in ``control_problem``,
     not used by the simulation); ``measurement_eta`` the measurement grid of the noisy position
     sensor for the abstraction (its bounds are chosen so that its cells cover every possible
-    measurement).
+    measurement). ``heading_hold={"gain": k, "compass_error": eps}`` (with ``heading_lattice``)
+    disturbs the physical heading by ``w3`` and holds it on the lattice heading with an inner
+    compass loop (:mod:`abocd_gym.heading_hold`); ``heading_offset`` is their difference.
 
     The control problem the environment poses is ``env.unwrapped.control_problem``
     (:class:`synthesis.problem.ControlProblem`), so the synthesizer gets the same problem.
@@ -236,6 +240,7 @@ class TilesEnv(gym.Env):
         success_visits: int = 2,
         cost_limit: float | None = None,
         heading_lattice: bool | None = None,
+        heading_hold: dict[str, float] | None = None,
         render_mode: str | None = None,
     ) -> None:
         self.layout: Layout = load(layout if layout is not None else "tiles4x4")
@@ -298,9 +303,13 @@ class TilesEnv(gym.Env):
         )
         lattice = pick("heading_lattice", heading_lattice) if model == "unicycle" else False
         self.heading_lattice = bool(lattice)
+        self.heading_hold = HeadingHold.of(heading_hold) if model == "unicycle" else None
+        if self.heading_hold is not None and not self.heading_lattice:
+            raise ValueError("heading_hold needs heading_lattice: the reference turns by cells")
+        self.heading_offset = 0.0  # physical heading - lattice heading (heading_hold)
         if self.heading_lattice:
             turn = self.turn_rate * self.tau / self.eta[2]
-            if self.disturbance[2] != 0:
+            if self.disturbance[2] != 0 and self.heading_hold is None:
                 raise ValueError("heading_lattice needs a heading disturbance bound of 0")
             if abs(turn - round(turn)) > 1e-9:
                 raise ValueError(
@@ -401,7 +410,7 @@ class TilesEnv(gym.Env):
             lipschitz=self.dynamics.lipschitz,
             flow=self.dynamics.flow,
             tau=self.tau,
-            disturbance=tuple(float(v) for v in self.disturbance),
+            disturbance=hold_disturbance(self.heading_hold, self.speed, self.disturbance),
             sensor=self.sensor,
             predicates=self.layout.predicates(),
             start=self.start_box,
@@ -427,6 +436,9 @@ class TilesEnv(gym.Env):
         lo = np.asarray(self.start_box.lo)
         hi = np.asarray(self.start_box.hi)
         self.state = self.np_random.uniform(lo, hi)
+        if self.heading_hold is not None:
+            bound = self.heading_hold.bound(float(self.disturbance[2]))
+            self.heading_offset = float(self.np_random.uniform(-bound, bound))
         if options and "state" in options:
             s = np.asarray(options["state"], dtype=float)
             if s.shape != self.state.shape:
@@ -454,7 +466,17 @@ class TilesEnv(gym.Env):
         a = self._check_action(action)
         w = self._draw_disturbance()
         prev_state, prev_q = self.state.copy(), self.automaton_state
-        self.state = simulate(self.dynamics, self.state, self.inputs[a], w, self.tau)
+        if self.heading_hold is None:
+            self.state = simulate(self.dynamics, self.state, self.inputs[a], w, self.tau)
+        else:  # the lattice arc, then the inner loop's deviation from it
+            e = self.np_random.uniform(-1.0, 1.0) * self.heading_hold.compass_error
+            dev, self.heading_offset = self.heading_hold.step(
+                float(self.state[2]), self.inputs[a], self.tau, self.heading_offset, w[2], e
+            )
+            self.state = simulate(
+                self.dynamics, self.state, self.inputs[a], w * [1, 1, 0], self.tau
+            )
+            self.state[:2] += dev
         if self.heading_lattice:  # quarter turns are exact: keep the heading on its lattice
             e = self.eta[2]
             self.state[2] = wrap_angle(float(np.round(self.state[2] / e) * e))
@@ -571,6 +593,7 @@ class TilesEnv(gym.Env):
             "violations": int(self.violations),
             "tile_colour": self.layout.colours[colour],
             "state": self.state.copy(),
+            "heading_offset": float(self.heading_offset),
             "is_success": bool(
                 self.violations == 0 and self.accepting_visits >= self.success_visits
             ),
