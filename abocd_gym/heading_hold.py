@@ -55,8 +55,9 @@ class HeadingHold:
 
     @classmethod
     def of(cls, spec: Any) -> HeadingHold | None:
-        """From ``None``, a :class:`HeadingHold` or a mapping with ``gain`` and ``compass_error``
-        (a layout's ``[robot] heading_hold`` table, a keyword argument)."""
+        """From ``None``, a :class:`HeadingHold` or a dict with ``gain`` and ``compass_error``
+        (the ``heading_hold=`` keyword of :class:`abocd_gym.envs.tiles.TilesEnv`; layout files
+        do not take it)."""
         if spec is None or isinstance(spec, HeadingHold):
             return spec
         if not isinstance(spec, dict):
