@@ -33,6 +33,9 @@ from synthesis.finite_system import FiniteSystem
 
 __all__ = ["Certificate", "Controller", "certify"]
 
+EDGE_CHUNK = 1 << 16
+"""Closed-loop edges handed to Spot per batch of Python integers."""
+
 
 class Controller(Protocol):
     """A compact controller: sizes, initial memory state and a vectorised lookup returning
@@ -119,6 +122,39 @@ def _parse(formula: str | spot.formula) -> spot.formula:
         raise ValueError(f"cannot parse formula {formula!r}: {str(exc).strip()}") from None
 
 
+class _SeenPairs:
+    """A set of pair codes as a few sorted runs (each at most half the size of the one before):
+    memory grows with the pairs reached, not with ``|X| * |Z|`` (a bitmap over every pair of a
+    65,536-cell floor and an 87,703-state controller is 5.7 GB), and adding a layer of the
+    search costs ``O(log n)`` look-ups per code."""
+
+    def __init__(self, codes: np.ndarray) -> None:
+        self.runs: list[np.ndarray] = [np.unique(codes)]
+
+    def add_new(self, codes: np.ndarray) -> np.ndarray:
+        """Add ``codes``; return those not seen before (sorted, unique)."""
+        new = np.unique(codes)
+        for run in self.runs:
+            if len(new) == 0:
+                break
+            at = np.minimum(np.searchsorted(run, new), len(run) - 1)
+            new = new[run[at] != new]
+        if len(new):
+            self.runs.append(new)
+            while len(self.runs) > 1 and len(self.runs[-2]) <= 2 * len(self.runs[-1]):
+                last = self.runs.pop()
+                merged = np.concatenate([self.runs.pop(), last])
+                merged.sort(kind="stable")  # two sorted runs: a linear merge
+                self.runs.append(merged)
+        return new
+
+    def sorted(self) -> np.ndarray:
+        """Every code, sorted."""
+        out = np.concatenate(self.runs)
+        out.sort(kind="stable")
+        return out
+
+
 def _explore(
     system: FiniteSystem, mealy: MealyMachine | Controller
 ) -> tuple[
@@ -136,8 +172,7 @@ def _explore(
     idx = np.asarray(system.succ_idx, dtype=np.int64)
 
     start = np.unique(np.asarray(system.initial, dtype=np.int64)) * n_z + mealy.initial
-    seen = np.zeros(system.n_states * n_z, dtype=bool)
-    seen[start] = True
+    seen = _SeenPairs(start)
     order = [start]
     frontier = start
     e_src: list[np.ndarray] = []
@@ -200,10 +235,9 @@ def _explore(
         dst = succ * n_z + z2[rep]
         e_src.append(src[rep])
         e_dst.append(dst)
-        e_y.append(ys[rep])
-        e_u.append(u[rep])
-        new = np.unique(dst[~seen[dst]])
-        seen[new] = True
+        e_y.append(ys[rep].astype(np.int32))
+        e_u.append(u[rep].astype(np.int32))
+        new = seen.add_new(dst)
         order.append(new)
         frontier = new
     states = np.concatenate(order)
@@ -212,9 +246,11 @@ def _explore(
         return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
 
     src_a, dst_a, y_a, u_a = cat(e_src), cat(e_dst), cat(e_y), cat(e_u)
-    # one edge per (src, dst); keep the first witness
+    # one edge per (src, dst); keep the first witness (the key ranks pairs among the reached
+    # ones: pair codes squared overflow int64 on large floors)
     if src_a.size:
-        key = src_a * (system.n_states * n_z) + dst_a
+        ranks = seen.sorted()
+        key = np.searchsorted(ranks, src_a) * len(ranks) + np.searchsorted(ranks, dst_a)
         _, first = np.unique(key, return_index=True)
         src_a, dst_a, y_a, u_a = src_a[first], dst_a[first], y_a[first], u_a[first]
     return states, src_a, dst_a, y_a, u_a, blocked, blocked_total
@@ -292,11 +328,13 @@ def certify(
                 lab = lab & -ap_var[p]
         labels.append(lab)
 
-    src_x, src_z = np.divmod(src, n_z)
-    w_src = state_of(src) + offset
-    w_dst = state_of(dst) + offset
-    w_lab = key_index[src_x]
-    w_x, w_z, w_y, w_u = src_x, src_z, ys, us
+    # int32 columns: a 65,536-cell floor's closed loop has millions of edges
+    src_x, src_z = (v.astype(np.int32) for v in np.divmod(src, n_z))
+    w_src = (state_of(src) + offset).astype(np.int32)
+    w_dst = (state_of(dst) + offset).astype(np.int32)
+    n_edges = len(src)
+    w_lab = key_index[src_x].astype(np.int32)
+    w_x, w_z, w_y, w_u = src_x, src_z, ys.astype(np.int32), us.astype(np.int32)
     if multi_init:
         # a fresh initial state 0 copies the first step of every initial pair
         first = np.isin(src, init_codes)
@@ -305,13 +343,17 @@ def certify(
         w_lab = np.concatenate([w_lab, w_lab[first]])
         w_x, w_z = np.concatenate([w_x, w_x[first]]), np.concatenate([w_z, w_z[first]])
         w_y, w_u = np.concatenate([w_y, w_y[first]]), np.concatenate([w_u, w_u[first]])
+    del src, dst
     new_edge = aut.new_edge
-    for s_, d_, l_ in zip(w_src.tolist(), w_dst.tolist(), w_lab.tolist(), strict=True):
-        new_edge(s_, d_, labels[l_])
+    for a in range(0, len(w_src), EDGE_CHUNK):  # in chunks: Python ints cost 36 bytes each
+        b = a + EDGE_CHUNK
+        for s_, d_, l_ in zip(
+            w_src[a:b].tolist(), w_dst[a:b].tolist(), w_lab[a:b].tolist(), strict=True
+        ):
+            new_edge(s_, d_, labels[l_])
     aut.set_init_state(0 if multi_init else int(state_of(init_codes)[0]))
     witness = _Witness(w_src, w_dst, w_x, w_z, w_y, w_u, w_lab, labels)
 
-    n_edges = len(src)
     if blocked_total:
         first = blocked[0]
         reason = (

@@ -276,3 +276,26 @@ def test_certificate_shares_no_code_with_the_engines():
     allowed = {"__future__", "time", "dataclasses", "typing", "numpy", "spot"}
     allowed |= {"synthesis.finite_system", "synthesis.controller.mealy"}
     assert imported <= allowed, imported - allowed
+
+
+@pytest.mark.parametrize("goal_reached", [True, False])
+def test_closed_loop_of_a_large_floor_and_controller(goal_reached: bool) -> None:
+    """65,536 states and a 131,072-state controller: the pair space (8.6e9 pairs) is far too
+    large for a table, the reached part is not, and the verdict and counts are exact."""
+    n, n_z = 1 << 16, 1 << 17
+    # a ring, one input, one observation, every state initial; "goal" holds in state 0 (or
+    # nowhere)
+    successors = [[[(x + 1) % n]] for x in range(n)]
+    obs = np.ones((n, 1), dtype=bool)
+    may = np.zeros((n, 2), dtype=bool)
+    may[0, 0] = goal_reached
+    system = from_successor_lists(successors, obs, ("goal", "obstacle"), may, may, range(n))
+    # memory 0 -> 1 -> 1: pairs (x, 0) and (x, 1) are reached, the other memory states are not
+    act = np.zeros((n_z, 1), dtype=np.int64)
+    nxt = np.ones((n_z, 1), dtype=np.int64)
+    cert = certify(system, MealyMachine(n_z, 1, 0, act, nxt), SPEC)
+    assert cert.ok is goal_reached
+    assert cert.closed_loop_states == 2 * n
+    assert cert.closed_loop_edges == 2 * n
+    if not goal_reached:
+        assert cert.counterexample is not None

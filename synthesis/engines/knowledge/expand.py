@@ -187,3 +187,155 @@ def successor_keys(
     for e in src:
         srcmark[e] = False
     return rec_u[:n_rec], rec_y[:n_rec], rec_start[: n_rec + 1], data[:w]
+
+
+@njit(cache=True)
+def _grow64(a, n, need):
+    if n + need <= len(a):
+        return a
+    new = np.empty(max(2 * len(a), n + need), np.int64)
+    new[:n] = a[:n]
+    return new
+
+
+@njit(cache=True)
+def successor_batch(
+    ps,
+    arena,
+    start,
+    win,
+    losing_min,
+    safe,
+    n_in,
+    nq,
+    ptr,
+    codes,
+    obs,
+    obs_ptr,
+    obs_idx,
+    ymark,
+    mark,
+    omark,
+    srcmark,
+    use_hull,
+    coords,
+    box_strides,
+    box_shape,
+    snap,
+    offset,
+    group,
+    n_groups,
+    hmark,
+    hbuf,
+    obuf,
+):
+    """:func:`successor_keys` for the positions ``ps`` at once, reading ``(K, O)`` from the
+    store's ``arena``. Returns ``(status, n_allowed, allowed, rec_node, rec_y, rec_start,
+    data)``: ``status[i]`` is 0 (expanded), 1 (dead: a pair of ``K`` loses with full view) or
+    2 (``K`` holds the least pair of a knowledge proved losing: left to the caller's antichain
+    check); position ``i``'s allowed inputs are the next ``n_allowed[i]`` of ``allowed`` (its
+    environment nodes, numbered across the batch), and record ``r`` belongs to node
+    ``rec_node[r]``, with observation ``rec_y[r]`` and key ``data[rec_start[r]:rec_start[r+1]]``.
+    """
+    m = len(ps)
+    status = np.zeros(m, np.int64)
+    n_allowed = np.zeros(m, np.int64)
+    allowed = np.empty(16 + m * n_in, np.int64)
+    n_al = 0
+    rec_node = np.empty(1024, np.int64)
+    rec_y = np.empty(1024, np.int64)
+    rec_start = np.empty(1025, np.int64)
+    data = np.empty(1 << 16, np.int32)
+    n_rec = 0
+    w = 0
+    inputs = np.empty(n_in, np.int64)
+    for i in range(m):
+        p = ps[i]
+        a = start[p]
+        nk = arena[a]
+        k_arr = arena[a + 1 : a + 1 + nk].astype(np.int64)
+        o_arr = arena[a + 1 + nk : start[p + 1]].astype(np.int64)
+        dead = False
+        hit = False
+        for e in k_arr:
+            if not win[e]:
+                dead = True
+                break
+            if losing_min[e]:
+                hit = True
+        if dead:
+            status[i] = 1
+            continue
+        if hit:
+            status[i] = 2
+            continue
+        n_u = 0
+        for u in range(n_in):
+            ok = True
+            for e in k_arr:
+                if not safe[e, u]:
+                    ok = False
+                    break
+            if ok:
+                inputs[n_u] = u
+                n_u += 1
+        n_allowed[i] = n_u
+        if n_u == 0:
+            continue
+        node0 = n_al
+        for j in range(n_u):
+            allowed[n_al + j] = inputs[j]
+        n_al += n_u
+        ru, ry, rs, d = successor_keys(
+            k_arr,
+            o_arr,
+            inputs[:n_u],
+            n_in,
+            nq,
+            ptr,
+            codes,
+            obs,
+            obs_ptr,
+            obs_idx,
+            ymark,
+            mark,
+            omark,
+            srcmark,
+            use_hull,
+            coords,
+            box_strides,
+            box_shape,
+            snap,
+            offset,
+            group,
+            n_groups,
+            win,
+            hmark,
+            hbuf,
+            obuf,
+        )
+        k = len(ru)
+        rec_node = _grow64(rec_node, n_rec, k)
+        rec_y = _grow64(rec_y, n_rec, k)
+        rec_start = _grow64(rec_start, n_rec + 1, k + 1)
+        data = _grow(data, w, len(d))
+        j = 0
+        for r in range(k):
+            while inputs[j] != ru[r]:
+                j += 1
+            rec_node[n_rec + r] = node0 + j
+            rec_y[n_rec + r] = ry[r]
+            rec_start[n_rec + r] = w + rs[r]
+        n_rec += k
+        data[w : w + len(d)] = d
+        w += len(d)
+    rec_start[n_rec] = w
+    return (
+        status,
+        n_allowed,
+        allowed[:n_al],
+        rec_node[:n_rec],
+        rec_y[:n_rec],
+        rec_start[: n_rec + 1],
+        data[:w],
+    )

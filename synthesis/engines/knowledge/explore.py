@@ -15,6 +15,10 @@ from synthesis.engines.knowledge.product import KnowledgeProduct
 from synthesis.engines.knowledge.tables import TableAutomaton
 from synthesis.finite_system import FiniteSystem
 
+CHUNK = 256
+"""Positions expanded in one compiled call (:meth:`KnowledgeGame.expand_many`): the heap is
+read in chunks of this many, so a chunk's greedy children wait for the next chunk."""
+
 
 def _explore(
     game: KnowledgeGame,
@@ -72,18 +76,19 @@ def _explore(
         done = 0
         tick = len(heap)
         while heap and done < quota:
-            if done % 512 == 511 and deadline is not None and time.perf_counter() > deadline:
+            if deadline is not None and time.perf_counter() > deadline:
                 break  # a large batch must not run far past the deadline
-            _, _, p = heapq.heappop(heap)
-            if not game.is_open(p):
-                continue
-            game.expand(p)
-            done += 1
+            chunk: dict[int, None] = {}
+            while heap and len(chunk) < min(CHUNK, quota - done):
+                p = heapq.heappop(heap)[2]
+                if game.is_open(p):
+                    chunk[p] = None
+            game.expand_many(chunk)
+            done += len(chunk)
             size = game.field("size")
-            if game.field("expanded")[p]:
-                for c in game.greedy_children(p).tolist():
-                    tick += 1
-                    heapq.heappush(heap, (int(size[c]) + 1, tick, c))
+            for c in game.greedy_children_of(list(chunk)).tolist():
+                tick += 1
+                heapq.heappush(heap, (int(size[c]) + 1, tick, c))
         if done < quota and fill:
             # fill the batch with the smallest-|K| frontier positions that the optimistic
             # winning region reaches (nearest first among equals)

@@ -12,7 +12,7 @@ from numba import njit
 
 from synthesis.controller.mealy import MealyMachine
 from synthesis.engines.games.buchi import solve_buchi_game
-from synthesis.engines.knowledge.expand import successor_keys
+from synthesis.engines.knowledge.expand import successor_batch, successor_keys
 from synthesis.engines.knowledge.hull import HullGeometry
 from synthesis.engines.knowledge.product import KnowledgeProduct
 from synthesis.engines.knowledge.store import PositionStore
@@ -92,6 +92,33 @@ def _greedy_children(first, count, env_ptr, env_succ, dead, expanded, size):
             out[n] = s
             n += 1
     return out[:n]
+
+
+@njit(cache=True)
+def _greedy_children_of(ps, first, count, env_ptr, env_succ, dead, expanded, size):
+    """:func:`_greedy_children` of each expanded position of ``ps``: ``(parent, child)`` arrays."""
+    par = np.empty(0, np.int64)
+    out = np.empty(0, np.int64)
+    parts_p = []
+    parts_c = []
+    for p in ps:
+        if not expanded[p]:
+            continue
+        c = _greedy_children(first[p], count[p], env_ptr, env_succ, dead, expanded, size)
+        parts_p.append(np.full(len(c), p, np.int64))
+        parts_c.append(c)
+    n = 0
+    for c in parts_c:
+        n += len(c)
+    par = np.empty(n, np.int64)
+    out = np.empty(n, np.int64)
+    k = 0
+    for i in range(len(parts_c)):
+        m = len(parts_c[i])
+        par[k : k + m] = parts_p[i]
+        out[k : k + m] = parts_c[i]
+        k += m
+    return par, out
 
 
 @njit(cache=True)
@@ -330,6 +357,88 @@ class KnowledgeGame:
         self.env_succ.extend(ids)
         self.env_obs.extend(rec_y)
 
+    def expand_many(self, ps: Sequence[int]) -> None:
+        """:meth:`expand` for every position of ``ps`` (open ones, each once), in one compiled
+        call and one interning of all their successors: the same game as expanding them one by
+        one in this order."""
+        exp, dead = self._f["expanded"].a, self._f["dead"].a
+        todo = np.asarray(list(dict.fromkeys(p for p in ps if not (exp[p] or dead[p]))), np.int64)
+        if len(todo) == 0:
+            return
+        pr = self.pr
+        status, n_allowed, allowed, rec_node, rec_y, rec_start, data = successor_batch(
+            todo,
+            self.store.arena,
+            self.store.start,
+            pr.win_pair,
+            self._losing_min,
+            pr.safe,
+            pr.n_in,
+            pr.nq,
+            pr.ptr,
+            pr.codes,
+            pr.obs,
+            pr.obs_ptr,
+            pr.obs_idx,
+            self._ymark,
+            *self._marks,
+            self.hull is not None,
+            *self._geo,
+            self._hmark,
+            self._hbuf,
+            self._obuf,
+        )
+        node_start = np.concatenate(([0], np.cumsum(n_allowed)))
+        rec_at = np.searchsorted(rec_node, node_start, side="left")  # a position's 1st record
+        # positions left to the antichain check are expanded one by one in their place, so
+        # that every position gets the id it gets when expanded alone in this order
+        cuts = np.flatnonzero(status == 2).tolist()
+        lo = 0
+        for hi in [*cuts, len(todo)]:
+            if hi > lo:
+                r0, r1 = int(rec_at[lo]), int(rec_at[hi])
+                n0, n1 = int(node_start[lo]), int(node_start[hi])
+                self._attach(
+                    todo[lo:hi],
+                    status[lo:hi],
+                    n_allowed[lo:hi],
+                    allowed[n0:n1],
+                    rec_node[r0:r1] - n0,
+                    rec_y[r0:r1],
+                    rec_start[r0 : r1 + 1],
+                    data,
+                )
+            if hi < len(todo):
+                self.expand(int(todo[hi]))  # the antichain check, then the expansion
+            lo = hi + 1
+
+    def _attach(
+        self,
+        todo: np.ndarray,
+        status: np.ndarray,
+        n_allowed: np.ndarray,
+        allowed: np.ndarray,
+        rec_node: np.ndarray,
+        rec_y: np.ndarray,
+        rec_start: np.ndarray,
+        data: np.ndarray,
+    ) -> None:
+        """Intern the successors of a run of batch-expanded positions and add their nodes."""
+        f = self._f
+        ids = self._intern(data, rec_start)
+        ok = status == 0
+        done = todo[ok]
+        f["expanded"].a[done] = 1
+        f["dead"].a[todo[status == 1]] = 1
+        counts = n_allowed[ok]
+        f["first"].a[done] = self.env_input.n + np.concatenate(([0], np.cumsum(counts)[:-1]))
+        f["count"].a[done] = counts
+        ends = np.searchsorted(rec_node, np.arange(len(allowed)), side="right")
+        self.env_input.extend(allowed)
+        self.env_ptr.extend(self.env_succ.n + ends)
+        self.env_succ.extend(ids)
+        self.env_obs.extend(rec_y)
+
     # -- solving ------------------------------------------------------------------------------
 
     def arrays(self):
@@ -414,6 +523,21 @@ class KnowledgeGame:
             f["expanded"].view(),
             f["size"].view(),
         )
+
+    def greedy_children_of(self, ps: Sequence[int]) -> np.ndarray:
+        """:meth:`greedy_children` of every expanded position of ``ps``, in their order."""
+        f = self._f
+        _, children = _greedy_children_of(
+            np.asarray(ps, np.int64),
+            f["first"].view(),
+            f["count"].view(),
+            self.env_ptr.view(),
+            self.env_succ.view(),
+            f["dead"].view(),
+            f["expanded"].view(),
+            f["size"].view(),
+        )
+        return children
 
     # -- controller ---------------------------------------------------------------------------
 
