@@ -148,12 +148,6 @@ class _SeenPairs:
                 self.runs.append(merged)
         return new
 
-    def sorted(self) -> np.ndarray:
-        """Every code, sorted."""
-        out = np.concatenate(self.runs)
-        out.sort(kind="stable")
-        return out
-
 
 def _explore(
     system: FiniteSystem, mealy: MealyMachine | Controller
@@ -233,10 +227,16 @@ def _explore(
         offs = np.arange(total) - np.repeat(np.cumsum(count) - count, count)
         succ = idx[ptr[pair][rep] + offs]
         dst = succ * n_z + z2[rep]
-        e_src.append(src[rep])
-        e_dst.append(dst)
-        e_y.append(ys[rep].astype(np.int32))
-        e_u.append(u[rep].astype(np.int32))
+        # one edge per (src, dst), with its first witness: every src is in this layer only
+        src_r = src[rep]
+        o = np.lexsort((dst, src_r))  # stable: the first of equal edges stays first
+        keep = np.ones(len(o), dtype=bool)
+        keep[1:] = (src_r[o[1:]] != src_r[o[:-1]]) | (dst[o[1:]] != dst[o[:-1]])
+        first = np.sort(o[keep])
+        e_src.append(src_r[first])
+        e_dst.append(dst[first])
+        e_y.append(ys[rep][first].astype(np.int32))
+        e_u.append(u[rep][first].astype(np.int32))
         new = seen.add_new(dst)
         order.append(new)
         frontier = new
@@ -246,13 +246,6 @@ def _explore(
         return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
 
     src_a, dst_a, y_a, u_a = cat(e_src), cat(e_dst), cat(e_y), cat(e_u)
-    # one edge per (src, dst); keep the first witness (the key ranks pairs among the reached
-    # ones: pair codes squared overflow int64 on large floors)
-    if src_a.size:
-        ranks = seen.sorted()
-        key = np.searchsorted(ranks, src_a) * len(ranks) + np.searchsorted(ranks, dst_a)
-        _, first = np.unique(key, return_index=True)
-        src_a, dst_a, y_a, u_a = src_a[first], dst_a[first], y_a[first], u_a[first]
     return states, src_a, dst_a, y_a, u_a, blocked, blocked_total
 
 

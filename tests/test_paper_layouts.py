@@ -159,3 +159,28 @@ def test_on_grid_paper_layout_certifies() -> None:
     s = abstract_problem(p)
     res = synthesize(s, p.formula, timeout=120)
     assert res.realizable and certify(s, res.mealy, p.formula).ok
+
+
+def test_size_option_writes_one_larger_floor_of_the_form(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    script = ROOT / "scripts" / "make_paper_layouts.py"
+    run = [sys.executable, str(script), "--out", str(tmp_path)]
+    done = subprocess.run([*run, "--size", "16", "16"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    lay = load(str(tmp_path / "paper16x16.toml"))
+    assert (lay.arena.hi[0] - lay.arena.lo[0], lay.arena.hi[1] - lay.arena.lo[1]) == (16, 16)
+    assert lay.grid is not None and lay.grid.size == (0.5, 0.5)
+    assert not _on_cell_edge(lay.arena.lo[0])  # off the grid, as paper6x6
+    for bad, says in ((["--size", "2", "5"], "at least 3 m"), (["--size", "6.2", "6"], "0.5 m")):
+        done = subprocess.run([*run, *bad], capture_output=True, text=True)
+        assert done.returncode == 2 and says in done.stderr
+    missing = tmp_path / "nowhere"
+    done = subprocess.run(
+        [sys.executable, str(script), "--out", str(missing), "--size", "6", "6"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 2 and "is not a folder" in done.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["paper16x16.toml"]
