@@ -13,9 +13,10 @@ from synthesis.engines.knowledge.hull import hull_pairs
 
 @njit(cache=True)
 def _grow(data, w, need):
+    """``data`` (its first ``w`` items) in an array with room for ``need`` more."""
     if w + need <= len(data):
         return data
-    new = np.empty(max(2 * len(data), w + need), np.int32)
+    new = np.empty(max(2 * len(data), w + need), data.dtype)
     new[:w] = data[:w]
     return new
 
@@ -190,53 +191,19 @@ def successor_keys(
 
 
 @njit(cache=True)
-def _grow64(a, n, need):
-    if n + need <= len(a):
-        return a
-    new = np.empty(max(2 * len(a), n + need), np.int64)
-    new[:n] = a[:n]
-    return new
-
-
-@njit(cache=True)
-def successor_batch(
-    ps,
-    arena,
-    start,
-    win,
-    losing_min,
-    safe,
-    n_in,
-    nq,
-    ptr,
-    codes,
-    obs,
-    obs_ptr,
-    obs_idx,
-    ymark,
-    mark,
-    omark,
-    srcmark,
-    use_hull,
-    coords,
-    box_strides,
-    box_shape,
-    snap,
-    offset,
-    group,
-    n_groups,
-    hmark,
-    hbuf,
-    obuf,
-):
+def successor_batch(ps, arena, start, losing_min, safe, tail):
     """:func:`successor_keys` for the positions ``ps`` at once, reading ``(K, O)`` from the
-    store's ``arena``. Returns ``(status, n_allowed, allowed, rec_node, rec_y, rec_start,
-    data)``: ``status[i]`` is 0 (expanded), 1 (dead: a pair of ``K`` loses with full view) or
-    2 (``K`` holds the least pair of a knowledge proved losing: left to the caller's antichain
-    check); position ``i``'s allowed inputs are the next ``n_allowed[i]`` of ``allowed`` (its
-    environment nodes, numbered across the batch), and record ``r`` belongs to node
-    ``rec_node[r]``, with observation ``rec_y[r]`` and key ``data[rec_start[r]:rec_start[r+1]]``.
+    store's ``arena``; ``tail`` holds :func:`successor_keys`'s arguments after its inputs.
+
+    Returns ``(status, n_allowed, allowed, rec_node, rec_y, rec_start, data)``. ``status[i]``
+    is 0 (expanded), 1 (dead: a pair of ``K`` loses with full view) or 2 (``K`` holds the
+    least pair of a knowledge proved losing: left to the caller's antichain check). Position
+    ``i``'s allowed inputs are the next ``n_allowed[i]`` of ``allowed`` (its environment
+    nodes, numbered across the batch); record ``r`` belongs to node ``rec_node[r]``, with
+    observation ``rec_y[r]`` and key ``data[rec_start[r]:rec_start[r+1]]``.
     """
+    n_in = tail[0]
+    win = tail[-4]
     m = len(ps)
     status = np.zeros(m, np.int64)
     n_allowed = np.zeros(m, np.int64)
@@ -286,38 +253,11 @@ def successor_batch(
         for j in range(n_u):
             allowed[n_al + j] = inputs[j]
         n_al += n_u
-        ru, ry, rs, d = successor_keys(
-            k_arr,
-            o_arr,
-            inputs[:n_u],
-            n_in,
-            nq,
-            ptr,
-            codes,
-            obs,
-            obs_ptr,
-            obs_idx,
-            ymark,
-            mark,
-            omark,
-            srcmark,
-            use_hull,
-            coords,
-            box_strides,
-            box_shape,
-            snap,
-            offset,
-            group,
-            n_groups,
-            win,
-            hmark,
-            hbuf,
-            obuf,
-        )
+        ru, ry, rs, d = successor_keys(k_arr, o_arr, inputs[:n_u], *tail)
         k = len(ru)
-        rec_node = _grow64(rec_node, n_rec, k)
-        rec_y = _grow64(rec_y, n_rec, k)
-        rec_start = _grow64(rec_start, n_rec + 1, k + 1)
+        rec_node = _grow(rec_node, n_rec, k)
+        rec_y = _grow(rec_y, n_rec, k)
+        rec_start = _grow(rec_start, n_rec + 1, k + 1)
         data = _grow(data, w, len(d))
         j = 0
         for r in range(k):

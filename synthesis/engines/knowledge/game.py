@@ -228,6 +228,26 @@ class KnowledgeGame:
             z = np.zeros((product.n, 1), np.int64)
             one = np.ones(1, np.int64)
             self._geo = (z, one, one, 1, z[:, 0], z[:, 0], 1)
+        # the arguments after (K, O, inputs) of successor_keys, and after (positions, arena,
+        # start, losing, safe) of successor_batch: the product, scratch marks and hull geometry
+        pr = product
+        self._kernel_tail = (
+            pr.n_in,
+            pr.nq,
+            pr.ptr,
+            pr.codes,
+            pr.obs,
+            pr.obs_ptr,
+            pr.obs_idx,
+            self._ymark,
+            *self._marks,
+            hull is not None,
+            *self._geo,
+            pr.win_pair,
+            self._hmark,
+            self._hbuf,
+            self._obuf,
+        )
         self.losing_by_min: dict[int, list[frozenset[int]]] = {}
         self._losing_min = np.zeros(n_pairs, bool)
         self.n_losing = 0
@@ -334,21 +354,7 @@ class KnowledgeGame:
             k_arr,
             self.store.breakpoint(p).astype(np.int64),
             allowed.astype(np.int64),
-            pr.n_in,
-            pr.nq,
-            pr.ptr,
-            pr.codes,
-            pr.obs,
-            pr.obs_ptr,
-            pr.obs_idx,
-            self._ymark,
-            *self._marks,
-            self.hull is not None,
-            *self._geo,
-            pr.win_pair,
-            self._hmark,
-            self._hbuf,
-            self._obuf,
+            *self._kernel_tail,
         )
         ids = self._intern(data, rec_start)
         ends = np.searchsorted(rec_u, allowed, side="right")
@@ -365,28 +371,13 @@ class KnowledgeGame:
         todo = np.asarray(list(dict.fromkeys(p for p in ps if not (exp[p] or dead[p]))), np.int64)
         if len(todo) == 0:
             return
-        pr = self.pr
         status, n_allowed, allowed, rec_node, rec_y, rec_start, data = successor_batch(
             todo,
             self.store.arena,
             self.store.start,
-            pr.win_pair,
             self._losing_min,
-            pr.safe,
-            pr.n_in,
-            pr.nq,
-            pr.ptr,
-            pr.codes,
-            pr.obs,
-            pr.obs_ptr,
-            pr.obs_idx,
-            self._ymark,
-            *self._marks,
-            self.hull is not None,
-            *self._geo,
-            self._hmark,
-            self._hbuf,
-            self._obuf,
+            self.pr.safe,
+            self._kernel_tail,
         )
         node_start = np.concatenate(([0], np.cumsum(n_allowed)))
         rec_at = np.searchsorted(rec_node, node_start, side="left")  # a position's 1st record
