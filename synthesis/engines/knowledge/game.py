@@ -96,29 +96,20 @@ def _greedy_children(first, count, env_ptr, env_succ, dead, expanded, size):
 
 @njit(cache=True)
 def _greedy_children_of(ps, first, count, env_ptr, env_succ, dead, expanded, size):
-    """:func:`_greedy_children` of each expanded position of ``ps``: ``(parent, child)`` arrays."""
-    par = np.empty(0, np.int64)
-    out = np.empty(0, np.int64)
-    parts_p = []
-    parts_c = []
-    for p in ps:
-        if not expanded[p]:
-            continue
-        c = _greedy_children(first[p], count[p], env_ptr, env_succ, dead, expanded, size)
-        parts_p.append(np.full(len(c), p, np.int64))
-        parts_c.append(c)
+    """:func:`_greedy_children` of each expanded position of ``ps``, concatenated in order."""
+    parts = []
     n = 0
-    for c in parts_c:
-        n += len(c)
-    par = np.empty(n, np.int64)
+    for p in ps:
+        if expanded[p]:
+            c = _greedy_children(first[p], count[p], env_ptr, env_succ, dead, expanded, size)
+            parts.append(c)
+            n += len(c)
     out = np.empty(n, np.int64)
     k = 0
-    for i in range(len(parts_c)):
-        m = len(parts_c[i])
-        par[k : k + m] = parts_p[i]
-        out[k : k + m] = parts_c[i]
-        k += m
-    return par, out
+    for c in parts:
+        out[k : k + len(c)] = c
+        k += len(c)
+    return out
 
 
 @njit(cache=True)
@@ -502,23 +493,12 @@ class KnowledgeGame:
             np.asarray(choice, np.int64),
         )
 
-    def greedy_children(self, p: int) -> np.ndarray:
-        """Open successors of the input of ``p`` whose successors have the smallest |K|."""
-        f = self._f
-        return _greedy_children(
-            int(f["first"].a[p]),
-            int(f["count"].a[p]),
-            self.env_ptr.view(),
-            self.env_succ.view(),
-            f["dead"].view(),
-            f["expanded"].view(),
-            f["size"].view(),
-        )
-
     def greedy_children_of(self, ps: Sequence[int]) -> np.ndarray:
-        """:meth:`greedy_children` of every expanded position of ``ps``, in their order."""
+        """The open successors of each expanded position of ``ps`` under its input whose
+        successors have the smallest largest knowledge (then the fewest unexpanded ones), none
+        of them dead; concatenated in the order of ``ps``."""
         f = self._f
-        _, children = _greedy_children_of(
+        return _greedy_children_of(
             np.asarray(ps, np.int64),
             f["first"].view(),
             f["count"].view(),
@@ -528,7 +508,6 @@ class KnowledgeGame:
             f["expanded"].view(),
             f["size"].view(),
         )
-        return children
 
     # -- controller ---------------------------------------------------------------------------
 
