@@ -11,19 +11,9 @@ from synthesis.engines.knowledge.game import KnowledgeGame
 from synthesis.engines.knowledge.hull import HullGeometry
 from synthesis.engines.knowledge.product import KnowledgeProduct
 from synthesis.engines.knowledge.tables import dba_tables
+from tests.test_knowledge_hull import paper_system
 
-
-@functools.cache
-def _paper(layout: str):
-    import gymnasium as gym
-
-    import abocd_gym  # noqa: F401
-    from synthesis.abstraction.problem_abstraction import abstract_problem
-
-    env = gym.make("ABoCD-Tiles-v0", layout=layout)
-    problem = env.unwrapped.control_problem
-    env.close()
-    return abstract_problem(problem), problem.formula
+_paper = functools.cache(paper_system)  # each layout abstracted once for all tests here
 
 
 def _game(layout: str, hull: bool) -> KnowledgeGame:

@@ -179,13 +179,14 @@ def test_position_store_interns_equal_keys_once():
     assert store.breakpoint(p).tolist() == list(t[1 + t[0] :])
 
 
-def _paper3x3_ongrid():
+def paper_system(layout: str = "paper3x3_ongrid") -> tuple[FiniteSystem, str]:
+    """The abstraction of ``ABoCD-Tiles-v0`` on a built-in layout, and its task."""
     import gymnasium as gym
 
     import abocd_gym  # noqa: F401
     from synthesis.abstraction.problem_abstraction import abstract_problem
 
-    env = gym.make("ABoCD-Tiles-v0", layout="paper3x3_ongrid")
+    env = gym.make("ABoCD-Tiles-v0", layout=layout)
     problem = env.unwrapped.control_problem
     env.close()
     return abstract_problem(problem), problem.formula
@@ -194,7 +195,7 @@ def _paper3x3_ongrid():
 def test_auto_moves_on_to_hulls_when_exact_knowledge_does_not_close(monkeypatch) -> None:
     import synthesis.engines.knowledge.solve as knowledge_solve
 
-    system, formula = _paper3x3_ongrid()
+    system, formula = paper_system()
     # one reading per cell (tile edges on the grid): auto starts with exact knowledge
     assert not (np.asarray(system.observations).sum(axis=1) > 1).any()
     full = solve(system, formula, timeout=120)
