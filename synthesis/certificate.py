@@ -151,13 +151,11 @@ class _SeenPairs:
 
 def _explore(
     system: FiniteSystem, mealy: MealyMachine | Controller
-) -> tuple[
-    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[dict[str, object]], int
-]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, object]], int]:
     """Breadth-first closed loop over pairs ``x * Z + z`` reachable from ``X0 x {z0}``.
 
-    Returns the reachable pair codes (in discovery order), the edges ``(src, dst)`` as pair
-    codes with a witness ``(y, u)`` each, the blocked list and the number of blocked entries.
+    Returns the reachable pair codes (in discovery order), the distinct edges ``(src, dst)`` as
+    pair codes, the blocked list and the number of blocked entries.
     """
     n_z = mealy.n_states
     n_u = system.n_inputs
@@ -171,8 +169,6 @@ def _explore(
     frontier = start
     e_src: list[np.ndarray] = []
     e_dst: list[np.ndarray] = []
-    e_y: list[np.ndarray] = []
-    e_u: list[np.ndarray] = []
     blocked: list[dict[str, object]] = []
     blocked_total = 0
     while frontier.size:
@@ -212,31 +208,21 @@ def _explore(
                     }
                 )
         good = ~bad
-        src, x, ys, u, z2, pair, count = (
-            src[good],
-            x[good],
-            ys[good],
-            u[good],
-            z2[good],
-            pair[good],
-            count[good],
-        )
+        src, z2, pair, count = src[good], z2[good], pair[good], count[good]
         # expand CSR ranges: one row per successor x'
         total = int(count.sum())
         rep = np.repeat(np.arange(len(pair)), count)
         offs = np.arange(total) - np.repeat(np.cumsum(count) - count, count)
         succ = idx[ptr[pair][rep] + offs]
         dst = succ * n_z + z2[rep]
-        # one edge per (src, dst), with its first witness: every src is in this layer only
+        # one edge per (src, dst): every src is in this layer only
         src_r = src[rep]
-        o = np.lexsort((dst, src_r))  # stable: the first of equal edges stays first
+        o = np.lexsort((dst, src_r))
+        src_r, dst = src_r[o], dst[o]
         keep = np.ones(len(o), dtype=bool)
-        keep[1:] = (src_r[o[1:]] != src_r[o[:-1]]) | (dst[o[1:]] != dst[o[:-1]])
-        first = np.sort(o[keep])
-        e_src.append(src_r[first])
-        e_dst.append(dst[first])
-        e_y.append(ys[rep][first].astype(np.int32))
-        e_u.append(u[rep][first].astype(np.int32))
+        keep[1:] = (src_r[1:] != src_r[:-1]) | (dst[1:] != dst[:-1])
+        e_src.append(src_r[keep])
+        e_dst.append(dst[keep])
         new = seen.add_new(dst)
         order.append(new)
         frontier = new
@@ -245,8 +231,7 @@ def _explore(
     def cat(parts: list[np.ndarray]) -> np.ndarray:
         return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
 
-    src_a, dst_a, y_a, u_a = cat(e_src), cat(e_dst), cat(e_y), cat(e_u)
-    return states, src_a, dst_a, y_a, u_a, blocked, blocked_total
+    return states, cat(e_src), cat(e_dst), blocked, blocked_total
 
 
 def certify(
@@ -281,10 +266,103 @@ def certify(
             seconds=time.perf_counter() - t0,
         )
 
-    states, src, dst, ys, us, blocked, blocked_total = _explore(system, mealy)
-    n_z = mealy.n_states
+    loop = _closed_loop_product(system, mealy, f, aps)
+    n_states, n_edges = loop.n_states, loop.n_edges
 
-    # --- the closed loop as a Spot automaton (all infinite runs accepted) -------------------
+    if loop.blocked_total:
+        first = loop.blocked[0]
+        reason = (
+            f"{loop.blocked_total} reachable closed-loop "
+            f"{'entry is' if loop.blocked_total == 1 else 'entries are'} blocked; first: "
+            f"state x={first['x']}, memory z={first['z']}, observation y={first['y']}: "
+            f"{first['reason']}"
+        )
+        cert = Certificate(
+            ok=False,
+            reason=reason,
+            closed_loop_states=n_states,
+            closed_loop_edges=n_edges,
+            blocked=loop.blocked,
+            blocked_total=loop.blocked_total,
+        )
+        # still look for a violation among the unblocked runs (useful diagnostics)
+        cex = _violation(loop, system, mealy)
+        if cex is not None:
+            cert.counterexample = cex
+            cert.reason += "; and a run violates the formula"
+        cert.seconds = time.perf_counter() - t0
+        return cert
+
+    cex = _violation(loop, system, mealy)
+    if cex is not None:
+        return Certificate(
+            ok=False,
+            reason=f"a closed-loop run violates the formula: {cex['word']}",
+            closed_loop_states=n_states,
+            closed_loop_edges=n_edges,
+            counterexample=cex,
+            seconds=time.perf_counter() - t0,
+        )
+    return Certificate(
+        ok=True,
+        reason=(
+            f"certified: {n_states} reachable closed-loop states, none blocked, "
+            "no run violates the formula"
+        ),
+        closed_loop_states=n_states,
+        closed_loop_edges=n_edges,
+        seconds=time.perf_counter() - t0,
+    )
+
+
+@dataclass
+class _LoopProduct:
+    """Spot's product of the closed loop with the negated formula, and what names its states:
+    Spot state ``s`` of the closed loop is the pair code ``states[s - offset]`` (state 0 is a
+    fresh initial state when there are several initial pairs, ``offset`` is then 1)."""
+
+    prod: spot.twa_graph
+    bdict: spot.bdd_dict
+    states: np.ndarray
+    init_codes: np.ndarray
+    offset: int
+    labels: list[object]
+    key_index: np.ndarray
+    n_states: int
+    n_edges: int
+    blocked: list[dict[str, object]]
+    blocked_total: int
+
+    def step(
+        self, system: FiniteSystem, mealy: MealyMachine | Controller, s: int, d: int, letter: object
+    ) -> tuple[int, int, int, int]:
+        """A closed-loop step ``(x, z, y, u)`` from Spot state ``s`` to ``d`` whose label meets
+        ``letter``, found again from the system and the controller (no table of witnesses is
+        kept: the closed loop of a 65,536-cell floor has millions of edges)."""
+        n_z = mealy.n_states
+        x2, z2_want = divmod(int(self.states[d - self.offset]), n_z)
+        sources = self.init_codes if (self.offset and s == 0) else [self.states[s - self.offset]]
+        for code in np.asarray(sources, dtype=np.int64).tolist():
+            x, z = divmod(code, n_z)
+            if (self.labels[int(self.key_index[x])] & letter) == buddy.bddfalse:
+                continue
+            ys = np.flatnonzero(system.observations[x])
+            us, z2s = _lookup(mealy, np.full(len(ys), z, dtype=np.int64), ys)
+            for y, u, z2 in zip(ys.tolist(), us.tolist(), z2s.tolist(), strict=True):
+                if 0 <= u < system.n_inputs and z2 == z2_want and x2 in system.successors(x, u):
+                    return x, z, y, u
+        return -1, -1, -1, -1
+
+
+def _closed_loop_product(
+    system: FiniteSystem, mealy: MealyMachine | Controller, f: spot.formula, aps: list[str]
+) -> _LoopProduct:
+    """Explore the closed loop, write it as a Spot automaton (all infinite runs accepted) and
+    take Spot's product with a deterministic automaton of the negated formula. The closed-loop
+    automaton and the edge arrays are freed on return, so that only the product is held while
+    Spot checks it for emptiness."""
+    states, src, dst, blocked, blocked_total = _explore(system, mealy)
+    n_z = mealy.n_states
     bdict = spot.make_bdd_dict()
     aut = spot.make_twa_graph(bdict)
     ap_var = {p: buddy.bdd_ithvar(aut.register_ap(p)) for p in aps}
@@ -322,20 +400,16 @@ def certify(
         labels.append(lab)
 
     # int32 columns: a 65,536-cell floor's closed loop has millions of edges
-    src_x, src_z = (v.astype(np.int32) for v in np.divmod(src, n_z))
+    w_lab = key_index[src // n_z].astype(np.int32)
     w_src = (state_of(src) + offset).astype(np.int32)
     w_dst = (state_of(dst) + offset).astype(np.int32)
     n_edges = len(src)
-    w_lab = key_index[src_x].astype(np.int32)
-    w_x, w_z, w_y, w_u = src_x, src_z, ys.astype(np.int32), us.astype(np.int32)
     if multi_init:
         # a fresh initial state 0 copies the first step of every initial pair
         first = np.isin(src, init_codes)
         w_src = np.concatenate([w_src, np.zeros(int(first.sum()), dtype=w_src.dtype)])
         w_dst = np.concatenate([w_dst, w_dst[first]])
         w_lab = np.concatenate([w_lab, w_lab[first]])
-        w_x, w_z = np.concatenate([w_x, w_x[first]]), np.concatenate([w_z, w_z[first]])
-        w_y, w_u = np.concatenate([w_y, w_y[first]]), np.concatenate([w_u, w_u[first]])
     del src, dst
     new_edge = aut.new_edge
     for a in range(0, len(w_src), EDGE_CHUNK):  # in chunks: Python ints cost 36 bytes each
@@ -344,106 +418,56 @@ def certify(
             w_src[a:b].tolist(), w_dst[a:b].tolist(), w_lab[a:b].tolist(), strict=True
         ):
             new_edge(s_, d_, labels[l_])
+    del w_src, w_dst, w_lab
     aut.set_init_state(0 if multi_init else int(state_of(init_codes)[0]))
-    witness = _Witness(w_src, w_dst, w_x, w_z, w_y, w_u, w_lab, labels)
-
-    if blocked_total:
-        first = blocked[0]
-        reason = (
-            f"{blocked_total} reachable closed-loop "
-            f"{'entry is' if blocked_total == 1 else 'entries are'} blocked; first: "
-            f"state x={first['x']}, memory z={first['z']}, observation y={first['y']}: "
-            f"{first['reason']}"
-        )
-        cert = Certificate(
-            ok=False,
-            reason=reason,
-            closed_loop_states=n_states,
-            closed_loop_edges=n_edges,
-            blocked=blocked,
-            blocked_total=blocked_total,
-        )
-        # still look for a violation among the unblocked runs (useful diagnostics)
-        cex = _violation(aut, f, bdict, witness)
-        if cex is not None:
-            cert.counterexample = cex
-            cert.reason += "; and a run violates the formula"
-        cert.seconds = time.perf_counter() - t0
-        return cert
-
-    cex = _violation(aut, f, bdict, witness)
-    if cex is not None:
-        return Certificate(
-            ok=False,
-            reason=f"a closed-loop run violates the formula: {cex['word']}",
-            closed_loop_states=n_states,
-            closed_loop_edges=n_edges,
-            counterexample=cex,
-            seconds=time.perf_counter() - t0,
-        )
-    return Certificate(
-        ok=True,
-        reason=(
-            f"certified: {n_states} reachable closed-loop states, none blocked, "
-            "no run violates the formula"
-        ),
-        closed_loop_states=n_states,
-        closed_loop_edges=n_edges,
-        seconds=time.perf_counter() - t0,
+    # deterministic, with generic acceptance: for the alternation task 2 states against the
+    # 4 of the default Buchi automaton, and a product no larger than the closed loop
+    neg = spot.translate(spot.formula.Not(f), "deterministic", "generic", dict=bdict)
+    prod = spot.product(aut, neg)
+    return _LoopProduct(
+        prod,
+        bdict,
+        states,
+        init_codes,
+        offset,
+        labels,
+        key_index,
+        n_states,
+        n_edges,
+        blocked,
+        blocked_total,
     )
 
 
-@dataclass
-class _Witness:
-    """The closed-loop edges as arrays: Spot state ids and the ``(x, z, y, u)`` of each step."""
-
-    src: np.ndarray
-    dst: np.ndarray
-    x: np.ndarray
-    z: np.ndarray
-    y: np.ndarray
-    u: np.ndarray
-    lab: np.ndarray
-    labels: list[object]
-
-    def step(self, s: int, d: int, letter: object) -> tuple[int, int, int, int]:
-        """A step from Spot state ``s`` to ``d`` whose label meets ``letter``."""
-        for k in np.flatnonzero((self.src == s) & (self.dst == d)).tolist():
-            if (self.labels[int(self.lab[k])] & letter) != buddy.bddfalse:
-                return int(self.x[k]), int(self.z[k]), int(self.y[k]), int(self.u[k])
-        return -1, -1, -1, -1
-
-
 def _violation(
-    aut: spot.twa_graph,
-    f: spot.formula,
-    bdict: spot.bdd_dict,
-    witness: _Witness,
+    loop: _LoopProduct, system: FiniteSystem, mealy: MealyMachine | Controller
 ) -> dict[str, object] | None:
-    """Spot's product of the closed loop with the negated formula; a lasso if non-empty."""
-    neg = spot.translate(spot.formula.Not(f), dict=bdict)
-    prod = spot.product(aut, neg)
+    """Spot's emptiness check of the product; a lasso of the closed loop if it is not empty."""
+    prod = loop.prod
     if prod.is_empty():
         return None
     run = prod.accepting_run()
-    left = [p[0] for p in prod.get_product_states()]
+    pairs = prod.get_product_states()
+
+    def left(st: object) -> int:
+        return int(pairs[prod.state_number(st)][0])
 
     def steps(part: object, following: int) -> list[dict[str, object]]:
         # copy each label while its step proxy is alive (``label`` is a reference into it)
         seq: list[int] = []
         labels: list[object] = []
         for st in part:
-            seq.append(left[prod.state_number(st.s)])
+            seq.append(left(st.s))
             labels.append(st.label & buddy.bddtrue)
         out: list[dict[str, object]] = []
         for i, s in enumerate(seq):
             d = seq[i + 1] if i + 1 < len(seq) else following
-            x, z, y, u = witness.step(s, d, labels[i])
-            letter = spot.bdd_format_formula(bdict, labels[i])
+            x, z, y, u = loop.step(system, mealy, s, d, labels[i])
+            letter = spot.bdd_format_formula(loop.bdict, labels[i])
             out.append({"x": x, "z": z, "y": y, "u": u, "letter": letter})
         return out
 
-    first_cycle = left[prod.state_number(run.cycle[0].s)]
+    first_cycle = left(run.cycle[0].s)
     prefix = steps(run.prefix, first_cycle) if len(run.prefix) else []
     cycle = steps(run.cycle, first_cycle)
     return {"word": str(spot.twa_word(run)), "prefix": prefix, "cycle": cycle}
