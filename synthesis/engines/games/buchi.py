@@ -38,12 +38,12 @@ def _reverse(n_src: int, ptr: np.ndarray, idx: np.ndarray, n_dst: int):
 
 @njit(cache=True)
 def _buchi_kernel(
-    n_pos, pos_ptr, pos_env, env_ptr, env_succ, acc, forced_win, forced_lose, front_cost
+    n_pos, pos_ptr, pos_env, env_ptr, env_succ, acc, forced_win, forced_lose, front_cost, above
 ):
     n_env = len(env_ptr) - 1
     own_ptr, own = _reverse(n_pos, pos_ptr, pos_env, n_env)
     rev_ptr, rev = _reverse(n_env, env_ptr, env_succ, n_pos)
-    z = ~forced_lose
+    z = ~forced_lose & above
     env_ok = np.zeros(n_env, np.bool_)
     cnt = np.zeros(n_env, np.int64)
     in_y = np.zeros(n_pos, np.bool_)
@@ -121,12 +121,13 @@ def _buchi_kernel(
                             it_next[n_it] = head[c + 1]
                             head[c + 1] = n_it
                             n_it += 1
+        # Z <- Z & F(Z): from any Z above the winning region this decreases to it (from all
+        # positions, F(Z) <= Z anyway)
         same = True
         for p in range(n_pos):
-            if in_y[p] != z[p]:
+            if z[p] and not in_y[p]:
                 same = False
-                break
-        z[:] = in_y
+                z[p] = False
         if same:
             break
     # target positions: any environment node staying in the winning region, cheapest first
@@ -155,17 +156,26 @@ def solve_buchi_game(
     forced_win: np.ndarray | None = None,
     forced_lose: np.ndarray | None = None,
     front_cost: np.ndarray | None = None,
+    above: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Solve the Buchi game (controller wants ``acc`` positions infinitely often).
 
     Returns ``(win, choice, cost)``: the controller's winning region, a winning strategy (the
     environment node to move to, ``-1`` outside the region and at ``forced_win`` positions)
     and the strategy's worst-case cost of reaching the next accepting/forced-win position.
+
+    ``above`` (bool over positions) is a set known to contain the winning region, such as the
+    region of a game that gave the controller more (a warm start): the greatest fixpoint is
+    then iterated from it instead of from every position, with the same result; a set that
+    does not contain the winning region gives a wrong one.
     """
     n = len(acc)
     fw = np.zeros(n, bool) if forced_win is None else np.asarray(forced_win, bool)
     fl = np.zeros(n, bool) if forced_lose is None else np.asarray(forced_lose, bool)
     fc = np.zeros(n, np.int64) if front_cost is None else np.asarray(front_cost, np.int64)
+    top = np.ones(n, bool) if above is None else np.asarray(above, bool)
+    if len(top) != n:
+        raise ValueError(f"above has {len(top)} entries for {n} positions")
     win, choice, cost, _ = _buchi_kernel(
         n,
         np.asarray(pos_ptr, np.int64),
@@ -176,5 +186,6 @@ def solve_buchi_game(
         fw,
         fl,
         fc,
+        top,
     )
     return win, choice, cost

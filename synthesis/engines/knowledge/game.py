@@ -243,6 +243,7 @@ class KnowledgeGame:
         self._losing_min = np.zeros(n_pairs, bool)
         self.n_losing = 0
         self.max_knowledge = 0
+        self._last_win = np.ones(0, bool)
         # root
         sysm = product.system
         nq, q0s = product.nq, np.asarray(product.dba.initial, np.int64)
@@ -472,12 +473,28 @@ class KnowledgeGame:
             else:
                 fcost = self.frontier_weight * size
             fw, fl = frontier, dead
+            # warm start: expansion only takes options away from the controller (a frontier
+            # position stops counting as won, or dies), so the last optimistic region contains
+            # this one
+            above = np.ones(n, bool)
+            above[: len(self._last_win)] = self._last_win
         else:
             fcost = np.zeros(n, np.int64)
             fw, fl = np.zeros(n, bool), dead | frontier
+            above = None
         win, choice, cost = solve_buchi_game(
-            pos_ptr, pos_env, self.env_ptr.view(), self.env_succ.view(), acc, fw, fl, fcost
+            pos_ptr,
+            pos_env,
+            self.env_ptr.view(),
+            self.env_succ.view(),
+            acc,
+            fw,
+            fl,
+            fcost,
+            above=above,
         )
+        if optimistic:
+            self._last_win = win
         return win, choice, cost, frontier
 
     def strategy_reach(self, choice: np.ndarray) -> np.ndarray:
