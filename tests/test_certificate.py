@@ -177,6 +177,7 @@ def test_several_initial_states():
     assert not cert.ok
     steps = cert.counterexample["prefix"] + cert.counterexample["cycle"]
     assert steps[0]["x"] == 6 and any(s["x"] == CRASH for s in steps)
+    _check_lasso(sys_, memory_controller(), cert.counterexample)
 
 
 def test_observation_count_mismatch():
